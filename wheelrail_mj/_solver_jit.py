@@ -211,3 +211,235 @@ def apply_kernel(xfrc, carrier, wheel, rc, rw, fN, ft, mz):
         xfrc[w, 3] += rw[i, 1] * ft[i, 2] - rw[i, 2] * ft[i, 1] + mz[i, 0]
         xfrc[w, 4] += rw[i, 2] * ft[i, 0] - rw[i, 0] * ft[i, 2] + mz[i, 1]
         xfrc[w, 5] += rw[i, 0] * ft[i, 1] - rw[i, 1] * ft[i, 0] + mz[i, 2]
+
+
+# ---------------------------------------------------------------------------------------------
+# Per-step glue of the fast path: the frame transforms, the tread/flange selection and the
+# flange force, each one compiled call on the packed arrays of the contact kernels (column
+# layout: wheelrail_mj.kernels.geometry_kernel O_*), instead of ~10 small numpy calls each.
+# Packed columns used here (geometry_kernel): Q 2..4, P 5..7, gap 8, T 9..17, R 18..26, tan α 27.
+_O_W, _O_Q, _O_P, _O_GAP, _O_T, _O_R, _O_TANA = 0, 2, 5, 8, 9, 18, 27
+
+
+@_jit
+def local_coords_kernel(site_xpos, site_xmat, site_ids, R, origin, x_site, x_loc, RG_loc):
+    """Wheel centres G and frozen-wheel rotations in the local track frames {IC} (§1.2.2).
+
+    site_xpos (nsite, 3), site_xmat (nsite, 9): MuJoCo's; site_ids (n,); R (n, 3, 3) rows of
+    {IC} in world; origin (n, 3) [m]. Writes x_site (n, 3) world G, x_loc = R (x − origin)
+    (n, 3) and RG_loc = RG Rᵀ (n, 3, 3), RG = site_xmatᵀ (rows X1, X2, X3 in world).
+    """
+    n = site_ids.shape[0]
+    for i in range(n):
+        sid = site_ids[i]
+        for k in range(3):
+            x_site[i, k] = site_xpos[sid, k]
+        for j in range(3):
+            acc = 0.0
+            for k in range(3):
+                acc += R[i, j, k] * (site_xpos[sid, k] - origin[i, k])
+            x_loc[i, j] = acc
+        for a in range(3):
+            for b in range(3):
+                acc = 0.0
+                for k in range(3):
+                    # RG[a, k] = xmat[k, a]
+                    acc += site_xmat[sid, 3 * k + a] * R[i, b, k]
+                RG_loc[i, a, b] = acc
+
+
+@_jit
+def tread_select_kernel(packed, cand_w, cand_g, has_wf, side, bound, w_sel, bad):
+    """Wheels whose contact lies in the flange zone (``w·side < bound``) with a candidate on
+    the tread side (``cand_w·side ≥ bound``, least gap): writes w_sel (n,) (that candidate, else
+    the contact's w) and bad (n,) bool; returns how many (WheelRailSolver._tread_contact)."""
+    n = packed.shape[0]
+    count = 0
+    for i in range(n):
+        w = packed[i, _O_W]
+        w_sel[i] = w
+        bad[i] = False
+        if not has_wf[i] or not (w * side[i] < bound[i]):
+            continue
+        best = np.inf
+        kbest = -1
+        for k in range(cand_w.shape[1]):
+            c = cand_w[i, k]
+            g = cand_g[i, k] if np.isfinite(c) and c * side[i] >= bound[i] else np.inf
+            if kbest < 0 or g < best:  # np.argmin: the first of equal minima
+                best = g
+                kbest = k
+        if np.isfinite(best):
+            w_sel[i] = cand_w[i, kbest]
+            bad[i] = True
+            count += 1
+    return count
+
+
+@_jit
+def world_rows_kernel(packed, R, origin, x_site, frame_R, Qw, Pw, Tw, Rw, cos_a, pt, dr):
+    """The contact in world coordinates and the points/directions of the 6n solver rows.
+
+    packed (n, N_OUT): the contact (local {IC} coordinates); R (n, 3, 3), origin (n, 3): {IC}.
+    Writes Qw, Pw (n, 3) [m]; Tw, Rw (n, 3, 3) rows of {T}, {R} in world; cos_a (n,) = cos α
+    of the rail slope; pt, dr (6n, 3): rows J_n (Q, R3), J_t and spin (Q, T1..T3), the forward
+    speed (G, R1) and the frame-rate row (G, IC1) of WheelRailSolver._prepare_fast.
+    """
+    n = packed.shape[0]
+    for i in range(n):
+        for c in range(3):
+            q = origin[i, c]
+            p = origin[i, c]
+            for j in range(3):
+                q += packed[i, _O_Q + j] * R[i, j, c]
+                p += packed[i, _O_P + j] * R[i, j, c]
+            Qw[i, c] = q
+            Pw[i, c] = p
+            for r in range(3):
+                t = 0.0
+                u = 0.0
+                for j in range(3):
+                    t += packed[i, _O_T + 3 * r + j] * R[i, j, c]
+                    u += packed[i, _O_R + 3 * r + j] * R[i, j, c]
+                Tw[i, r, c] = t
+                Rw[i, r, c] = u
+        ta = packed[i, _O_TANA]
+        cos_a[i] = 1.0 / np.sqrt(1.0 + ta * ta)
+        for c in range(3):
+            pt[i, c] = Qw[i, c]
+            dr[i, c] = Rw[i, 2, c]
+            for r in range(3):
+                pt[n + 3 * i + r, c] = Qw[i, c]
+                dr[n + 3 * i + r, c] = Tw[i, r, c]
+            pt[4 * n + i, c] = x_site[i, c]
+            pt[5 * n + i, c] = x_site[i, c]
+            dr[4 * n + i, c] = Rw[i, 0, c]
+            dr[5 * n + i, c] = frame_R[i, 0, c]
+
+
+@_jit
+def flange_kernel(fp, R, origin, has, wf, xipos, cvel, subtree_com, body_rootid, wheel, carrier,
+                  k_rail, c_rail, mu, v_reg, xfrc, F, FN, wf_out, Qf):
+    """Flange force of §1.4.3 (mechanics.flange.flange_force) at the fixed flange points, and
+    its ``xfrc_applied`` on the wheel bodies, from the packed contact ``fp`` at the flange
+    circles (local {IC}).
+
+    Velocities of the wheel's material point and the carrier's frozen point at Qf from MuJoCo's
+    ``cvel`` (the spatial velocity at the root's subtree centre, = J qvel). Writes F (n, 3) [N]
+    world, FN (n,) [N], wf_out (n,) (wf where pressing, else NaN), Qf (n, 3) [m]; adds to xfrc.
+    Returns False (nothing applied) where an input is not finite: the caller then runs the numpy
+    path, which raises flange_force's message.
+    """
+    n = fp.shape[0]
+    for i in range(n):
+        nf0 = 0.0
+        nf1 = 0.0
+        nf2 = 0.0
+        for j in range(3):
+            nf0 += fp[i, _O_R + 6 + j] * R[i, j, 0]
+            nf1 += fp[i, _O_R + 6 + j] * R[i, j, 1]
+            nf2 += fp[i, _O_R + 6 + j] * R[i, j, 2]
+        for c in range(3):
+            q = origin[i, c]
+            for j in range(3):
+                q += fp[i, _O_Q + j] * R[i, j, c]
+            Qf[i, c] = q
+        ta = fp[i, _O_TANA]
+        cosa = 1.0 / np.sqrt(1.0 + ta * ta)
+        pen = -fp[i, _O_GAP] * cosa if has[i] else 0.0
+        # material point of the wheel (m) and frozen point of the carrier (f) at Qf
+        bm = wheel[i]
+        rm = body_rootid[bm]
+        ox = Qf[i, 0] - subtree_com[rm, 0]
+        oy = Qf[i, 1] - subtree_com[rm, 1]
+        oz = Qf[i, 2] - subtree_com[rm, 2]
+        vm0 = cvel[bm, 3] + cvel[bm, 1] * oz - cvel[bm, 2] * oy
+        vm1 = cvel[bm, 4] + cvel[bm, 2] * ox - cvel[bm, 0] * oz
+        vm2 = cvel[bm, 5] + cvel[bm, 0] * oy - cvel[bm, 1] * ox
+        bf = carrier[i]
+        rf = body_rootid[bf]
+        ox = Qf[i, 0] - subtree_com[rf, 0]
+        oy = Qf[i, 1] - subtree_com[rf, 1]
+        oz = Qf[i, 2] - subtree_com[rf, 2]
+        vf0 = cvel[bf, 3] + cvel[bf, 1] * oz - cvel[bf, 2] * oy
+        vf1 = cvel[bf, 4] + cvel[bf, 2] * ox - cvel[bf, 0] * oz
+        vf2 = cvel[bf, 5] + cvel[bf, 0] * oy - cvel[bf, 1] * ox
+        rate = -(vf0 * nf0 + vf1 * nf1 + vf2 * nf2)
+        if not (np.isfinite(pen) and np.isfinite(rate) and np.isfinite(nf0)
+                and np.isfinite(nf1) and np.isfinite(nf2) and np.isfinite(vm0)
+                and np.isfinite(vm1) and np.isfinite(vm2) and np.isfinite(mu[i])):
+            return False
+        d = pen if pen > 0.0 else 0.0
+        fn = 0.0
+        if d > 0.0:
+            fn = k_rail * d + c_rail * rate
+            if fn < 0.0:
+                fn = 0.0
+        vn = vm0 * nf0 + vm1 * nf1 + vm2 * nf2
+        t0 = vm0 - vn * nf0
+        t1 = vm1 - vn * nf1
+        t2 = vm2 - vn * nf2
+        scale = -mu[i] * fn / np.sqrt(t0 * t0 + t1 * t1 + t2 * t2 + v_reg * v_reg)
+        on = has[i] and pen > 0.0
+        if on:
+            F[i, 0] = fn * nf0 + scale * t0
+            F[i, 1] = fn * nf1 + scale * t1
+            F[i, 2] = fn * nf2 + scale * t2
+            FN[i] = fn
+            wf_out[i] = wf[i]
+        else:
+            F[i, 0] = 0.0
+            F[i, 1] = 0.0
+            F[i, 2] = 0.0
+            FN[i] = 0.0
+            wf_out[i] = np.nan
+    for i in range(n):
+        if np.isnan(wf_out[i]):  # not pressing: no force (on = has & pen > 0)
+            continue
+        b = wheel[i]
+        rx = Qf[i, 0] - xipos[b, 0]
+        ry = Qf[i, 1] - xipos[b, 1]
+        rz = Qf[i, 2] - xipos[b, 2]
+        fx, fy, fz = F[i, 0], F[i, 1], F[i, 2]
+        xfrc[b, 0] += fx
+        xfrc[b, 1] += fy
+        xfrc[b, 2] += fz
+        xfrc[b, 3] += ry * fz - rz * fy
+        xfrc[b, 4] += rz * fx - rx * fz
+        xfrc[b, 5] += rx * fy - ry * fx
+    return True
+
+
+@_jit
+def creep_inputs_kernel(vQ, omega3, Tw, v_mat, omega):
+    """Inputs of the fused mechanics kernel from the rows' velocities ``vQ`` (n, 2) = (T1·v_Q,
+    T2·v_Q) and ``omega3`` (n,) = T3·ω: the material velocity without its normal part,
+    ``vQ0 T1 + vQ1 T2``, and the spin part of ω, ``omega3 T3`` (n, 3) world (creepages
+    1.27–1.29; solver._stack_vq, _omega_vec)."""
+    for i in range(vQ.shape[0]):
+        for c in range(3):
+            v_mat[i, c] = vQ[i, 0] * Tw[i, 0, c] + vQ[i, 1] * Tw[i, 1, c]
+            omega[i, c] = omega3[i] * Tw[i, 2, c]
+
+
+@_jit
+def creep_outputs_kernel(mo, C, kal, xi, speed, eps, a, b):
+    """The creep terms the solve and the record read from the mechanics kernel's rows ``mo``
+    (columns mechanics_kernel.M_*: ξ 0..2, V 3, a 4, b 5, ε 13, k11 k22 k23 k33 14..17): the
+    (n, 3, 3) creep-coefficient blocks C of (1.30) and copies of the rest."""
+    for i in range(mo.shape[0]):
+        for r in range(3):
+            xi[i, r] = mo[i, r]
+            for c in range(3):
+                C[i, r, c] = 0.0
+        for k in range(4):
+            kal[i, k] = mo[i, 14 + k]
+        speed[i] = mo[i, 3]
+        a[i] = mo[i, 4]
+        b[i] = mo[i, 5]
+        eps[i] = mo[i, 13]
+        C[i, 0, 0] = mo[i, 14]
+        C[i, 1, 1] = mo[i, 15]
+        C[i, 1, 2] = mo[i, 16]
+        C[i, 2, 1] = -mo[i, 16]
+        C[i, 2, 2] = mo[i, 17]

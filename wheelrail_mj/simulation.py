@@ -123,6 +123,8 @@ class Simulation:
         self.speed = float(speed) if speed is not None else (
             float(spec.speed) if spec is not None else 0.0)
         self.drive = None
+        # False: the drive runs as a callback before the step (the reference order, tests)
+        self.fuse_drive = True
         if drive and spec is not None:
             from wheelrail_mj.callbacks.constant_speed import make_drive
 
@@ -207,23 +209,32 @@ class Simulation:
         """One time step; returns the step's contact state (None once the run has stopped)."""
         if self.stopped:
             return None
-        for cb in self.callbacks:
-            cb(self)
+        drive = self.drive
+        # the forward drive alone sets only qvel: it runs inside the step on mj_step1's
+        # position stage (one kinematics and M factorisation per step instead of two; same
+        # equations, see ConstantSpeedDrive.kick); with other callbacks the order is kept
+        hook = None
+        if (self.fuse_drive and drive is not None and len(self.callbacks) == 1
+                and self.callbacks[0] is drive and drive.fused()):
+            hook = drive.kick
+        else:
+            for cb in self.callbacks:
+                cb(self)
         d = self.data
         t0 = d.time
-        # the start-of-step state is copied only for a step that is recorded
+        # the start-of-step state is copied only for a step that is recorded (qvel: the
+        # solver's copy after the drive)
         rec = self._recorder is not None and self._steps % self.record_every == 0
         if rec:
             qpos0 = np.array(d.qpos)
-            qvel0 = np.array(d.qvel)
         try:
-            sc = self.solver.step(self.model, d)
+            sc = self.solver.step(self.model, d, velocity_hook=hook)
         except DerailmentStop as exc:
             self.stopped = f"derailment: {exc}"
             return None
         self._steps += 1
         if rec:
-            self._recorder.append(self._row(t0, qpos0, qvel0, sc))
+            self._recorder.append(self._row(t0, qpos0, self.solver.qvel_start, sc))
         if self.solver.stop_requested:
             ev = self.solver.events[-1]
             self.stopped = f"{ev.kind} of wheel {ev.name} at t = {ev.time:.6g} s"

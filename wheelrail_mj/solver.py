@@ -487,6 +487,8 @@ class WheelRailSolver:
 
     # ------------------------------------------------------------------ geometry
     def _geometry(self, d: mujoco.MjData):
+        if self._fast and self._geo_ready():
+            return self._geometry_fast(d)
         v = self.vehicle
         x = np.asarray(d.site_xpos)[self.site_ids]
         RG = np.asarray(d.site_xmat)[self.site_ids].reshape(-1, 3, 3).transpose(0, 2, 1)
@@ -517,6 +519,129 @@ class WheelRailSolver:
         self.warm = cp
         cp = self._tread_contact(cp, x_loc, RG_loc)
         return cp, R, origin, x_loc, RG_loc
+
+    def _geo_ready(self) -> bool:
+        """Whether the packed (allocation-free) geometry path applies: the package's geometry
+        with its numba backend, the package's flange law (set up on first use)."""
+        g = self._geo
+        if g is None:
+            g = self._geo = self._geo_setup()
+        return g is not False
+
+    def _geo_setup(self) -> Any:
+        geo = self.geometry
+        if not (hasattr(geo, "solve_contact_packed") and hasattr(geo, "_kernel_data")
+                and getattr(geo, "resolve_backend", lambda _b: "")(None) == "numba"):
+            return False
+        from wheelrail_mj.kernels import geometry_kernel as gk
+        from wheelrail_mj.mechanics import flange as flange_mod
+
+        n = self.n
+        v = self.vehicle
+        side = np.ascontiguousarray(np.asarray(v.side_sign, dtype=float))
+        wf = self.flange_w_fixed
+        alignment = getattr(v.track, "alignment", None)
+        return dict(
+            gk=gk, kd=geo._kernel_data(self.surfaces),
+            # the search alternates between two output sets: the previous one is the warm start
+            bufs=[geo._new_packed(n), geo._new_packed(n)],
+            tread=geo._new_packed(n), fl=geo._new_packed(n),
+            side=side, has_wf=np.isfinite(wf), any_wf=bool(np.isfinite(wf).any()),
+            bound=np.ascontiguousarray(FLANGE_ZONE_FRACTION * wf * side),
+            w_sel=np.zeros(n), bad=np.zeros(n, dtype=np.bool_),
+            w_fl=np.ascontiguousarray(np.where(np.isfinite(wf), wf, 0.0)),
+            frames=alignment if hasattr(alignment, "frames_into") else None,
+            eye=np.broadcast_to(np.eye(3), (n, 3, 3)),
+            kap=np.zeros(n), roll=np.zeros(n), th=np.zeros(n), x_site=np.zeros((n, 3)),
+            s2=np.zeros(2 * n), roll2=np.zeros(2 * n),
+            # the flange law of mechanics.flange inlined (flange_kernel) unless replaced
+            fl_fused=bool(self.mechanics.flange_force is flange_mod.flange_force
+                          and np.isfinite(v.track.rail_lateral_stiffness)
+                          and v.track.rail_lateral_stiffness >= 0
+                          and np.isfinite(v.track.rail_lateral_damping)
+                          and v.track.rail_lateral_damping >= 0
+                          and np.all(np.asarray(v.mu, dtype=float) >= 0)),
+            v_reg=float(flange_mod.V_SLIP_REG),
+            mu=np.ascontiguousarray(np.broadcast_to(np.asarray(v.mu, dtype=float), (n,))),
+            site_ids=self.site_ids.astype(np.int64),
+            rootid=np.asarray(self.vehicle.model.body_rootid, dtype=np.int64),
+        )
+
+    def _geometry_fast(self, d: mujoco.MjData):
+        """:meth:`_geometry` + :meth:`_tread_contact` on the packed arrays of the contact
+        kernels (one compiled call each for the frames, the local coordinates, the search, the
+        tread choice): same equations, no per-step Python objects but the ContactPoint views."""
+        g = self._geo
+        n = self.n
+        x_site = g["x_site"]
+        np.take(d.site_xpos, g["site_ids"], axis=0, out=x_site)
+        origin = np.zeros((n, 3))
+        fr_ok = False
+        if self._straight:
+            origin[:, 0] = x_site[:, 0]
+            R = g["eye"]
+            self.s_hint = x_site[:, 0].copy()
+        else:
+            R = np.empty((n, 3, 3))
+            if g["frames"] is not None and self.s_hint is not None:
+                s = np.array(self.s_hint, dtype=float)
+                fr_ok = g["frames"].frames_into(x_site[:, 0].copy(), x_site[:, 1].copy(), s,
+                                                origin, R, g["kap"], g["roll"], g["th"])
+            if fr_ok:
+                self.s_hint = s
+            else:
+                fr = self.vehicle.track.local_frame(x_site, self.s_hint, fast=True)
+                self.s_hint = np.asarray(fr.s)
+                R = np.asarray(fr.R)
+                origin = np.asarray(fr.origin)
+        x_loc = np.empty((n, 3))
+        RG_loc = np.empty((n, 3, 3))
+        _jit.local_coords_kernel(d.site_xpos, d.site_xmat, g["site_ids"], R, origin, x_site,
+                                 x_loc, RG_loc)
+        self._frame_R = R
+        warm = self.warm
+        bufs = g["bufs"]
+        out = bufs[1] if warm is not None and warm.candidate_w is bufs[0][1] else bufs[0]
+        packed, cw, cg = self.geometry.solve_contact_packed(
+            self.surfaces, x_loc, RG_loc, None if warm is None else warm.candidate_w, out=out)
+        gk = g["gk"]
+        if not (packed[:, gk.O_VALID] != 0.0).all():
+            self._derail_off_rail(d, packed[:, gk.O_VALID] != 0.0)
+        if g["any_wf"]:
+            self._tread_contact_packed(packed, cw, cg, x_loc, RG_loc)
+        cp = self.geometry.unpack_contact(packed, cw, cg)
+        self.warm = cp  # its candidate_w (the search's) is the next warm start
+        self._packed_now = (cp, packed)
+        return cp, R, origin, x_loc, RG_loc
+
+    def _derail_off_rail(self, d: mujoco.MjData, valid: np.ndarray) -> None:
+        v = self.vehicle
+        bad = np.flatnonzero(~valid)
+        for i in bad:
+            self.events.append(LiftEvent(d.time, int(i), v.names[i], "off-rail", np.nan))
+        raise DerailmentStop(
+            f"wheel(s) {', '.join(v.names[i] for i in bad)} left the rail profile at "
+            f"t = {d.time:.6g} s (no contact point on both profiles)"
+        )
+
+    def _contact_at_packed(self, x_loc: np.ndarray, RG_loc: np.ndarray, w: np.ndarray,
+                           out: tuple) -> np.ndarray:
+        """geometry.contact_at (numba) into the preallocated ``out``; returns its packed rows."""
+        g = self._geo
+        kd = g["kd"]
+        g["gk"].contact_at_kernel(kd.pairs, kd.WC, kd.RC, x_loc, RG_loc, w, *out)
+        return out[0]
+
+    def _tread_contact_packed(self, packed, cw, cg, x_loc, RG_loc) -> None:
+        """:meth:`_tread_contact` in place on the search's packed rows (candidates untouched:
+        they stay the warm start)."""
+        g = self._geo
+        nbad = _jit.tread_select_kernel(packed, cw, cg, g["has_wf"], g["side"], g["bound"],
+                                        g["w_sel"], g["bad"])
+        if nbad:
+            bad = g["bad"]
+            fp = self._contact_at_packed(x_loc, RG_loc, g["w_sel"], g["tread"])
+            packed[bad] = fp[bad]
 
     def _tread_contact(self, cp: Any, x_loc: np.ndarray, RG_loc: np.ndarray) -> Any:
         """On a wheel with a fixed flange point (``flange=``, §1.4.3) the normal contact is the
@@ -567,10 +692,27 @@ class WheelRailSolver:
         return np.einsum("nkj,nji->nki", v_loc, R)
 
     # ------------------------------------------------------------------ the step
-    def step(self, m: mujoco.MjModel, d: mujoco.MjData) -> StepContact:
-        """Advance one time step with the wheel/rail layer (mj_step1, this layer, mj_step2)."""
-        qvel_start = np.array(d.qvel)
-        mujoco.mj_step1(m, d)
+    def step(self, m: mujoco.MjModel, d: mujoco.MjData, velocity_hook: Any = None
+             ) -> StepContact:
+        """Advance one time step with the wheel/rail layer (mj_step1, this layer, mj_step2).
+
+        ``velocity_hook(m, d) -> bool``: called after ``mj_step1`` with its position stage; it
+        may change qvel only (the forward drive, ConstantSpeedDrive.kick) and returns whether it
+        did, in which case MuJoCo's velocity stage is recomputed (``mj_fwdVelocity``,
+        ``mj_sensorVel``, ``mj_energyVel``: what mj_step1 computes after the position stage;
+        none of them reads what it wrote before): the same state as setting qvel before
+        mj_step1. :attr:`qvel_start` is the step's start velocity (after the hook)."""
+        if velocity_hook is None:
+            qvel_start = np.array(d.qvel)
+            mujoco.mj_step1(m, d)
+        else:
+            mujoco.mj_step1(m, d)
+            if velocity_hook(m, d):
+                mujoco.mj_fwdVelocity(m, d)
+                mujoco.mj_sensorVel(m, d)
+                mujoco.mj_energyVel(m, d)
+            qvel_start = np.array(d.qvel)
+        self.qvel_start = qvel_start
         self._data = d
         user = np.array(d.xfrc_applied)
         if self.options.normal == "contact":
@@ -649,6 +791,8 @@ class WheelRailSolver:
                       np.asarray(m.body_parentid, dtype=np.int64),
                       np.asarray(m.dof_parentid, dtype=np.int64))
         self._xfrc = None
+        self._geo: Any = None  # the packed geometry path's buffers (_geo_setup, first use)
+        self._packed_now: tuple | None = None
         self._sparse = bool(mujoco.mj_isSparse(m))
         self._damping = np.asarray(m.dof_damping, dtype=float)
         # Woodbury solve over MuJoCo's sparse factor (_solver_sparse; cost linear in the number
@@ -757,6 +901,55 @@ class WheelRailSolver:
     def _prepare_fast(self, m, d, cp, R, origin, x_loc, RG_loc):
         """:meth:`_prepare` with all rows from one compiled call (:mod:`_solver_jit`)."""
         n = self.n
+        g = self._geo if self._geo_ready() else None
+        if g is None:
+            return self._prepare_fast_numpy(m, d, cp, R, origin, x_loc, RG_loc)
+        Qw = np.empty((n, 3))
+        Pw = np.empty((n, 3))
+        Tw = np.empty((n, 3, 3))
+        Rw = np.empty((n, 3, 3))
+        cos_a = np.empty(n)
+        now = self._packed_now  # (ContactPoint, its packed rows) of this step's search
+        if now is None or now[0] is not cp:
+            return self._prepare_fast_numpy(m, d, cp, R, origin, x_loc, RG_loc)
+        packed = now[1]
+        # x_site: the wheel centres G gathered by _geometry_fast this step
+        _jit.world_rows_kernel(packed, R, origin, g["x_site"], self._frame_R, Qw, Pw, Tw, Rw,
+                               cos_a, self._row_pt, self._row_dir)
+        nw = Rw[:, 2]
+        rows = self._point_rows_fast(d, self._row_body, self._row_pt, self._row_dir,
+                                     self._row_rot, self._rows)
+        qvel = d.qvel.copy()
+        Jn = rows[:n]
+        Jc = rows[n: 4 * n].reshape(n, 3, -1)
+        vel = rows[: 5 * n] @ qvel
+        Jn_rate = Jn
+        if not self._straight:
+            s2, roll2 = g["s2"], g["roll2"]
+            s = self.s_hint
+            np.add(s, FRAME_RATE_DS, out=s2[:n])
+            np.subtract(s, FRAME_RATE_DS, out=s2[n:])
+            if not self.vehicle.track.alignment.roll_into(s2, roll2):
+                roll2[:] = self.vehicle.track.alignment.roll_at(s2)
+            droll = (roll2[:n] - roll2[n:]) / (2 * FRAME_RATE_DS)
+            if np.any(droll):
+                Q_loc = cp.Q
+                dh_ds = -droll * (Q_loc[:, 1] + cp.tan_alpha * Q_loc[:, 2])
+                Jn_rate = Jn + (dh_ds * cos_a)[:, None] * rows[5 * n:]
+        qv = self._mid_velocity(qvel)
+        vel_mid = vel if qv is qvel else rows[: 5 * n] @ qv
+        vc = vel_mid[n: 4 * n].reshape(n, 3)
+        out = dict(
+            cp=cp, R=R, origin=origin, x_loc=x_loc, RG_loc=RG_loc, Qw=Qw, Pw=Pw, Tw=Tw, nw=nw,
+            Jn=Jn, Jn_rate=Jn_rate, cos_a=cos_a, Jc=Jc, rc=Qw - d.xipos[self.carrier_body],
+            rw=Qw - d.xipos[self.wheel_body], qvel=qvel, Jc_qvel=vel[n: 4 * n],
+        )
+        return self._creep_terms(out, vc[:, :2], vc[:, 2], vel_mid[4 * n:])
+
+    def _prepare_fast_numpy(self, m, d, cp, R, origin, x_loc, RG_loc):
+        """:meth:`_prepare_fast` where the packed geometry path does not apply (a custom
+        geometry or the numpy backend)."""
+        n = self.n
         Q_loc = np.asarray(cp.Q)
         Rr = np.asarray(cp.R)
         Qw = origin + self._to_world_vec(R, Q_loc)
@@ -840,24 +1033,26 @@ class WheelRailSolver:
         (:func:`wheelrail_mj.kernels.mechanics.mechanics_plan`: creepages 1.27–1.29, Hertz and
         the creep law's coefficients and saturation, same equations)."""
         cp, Tw = out["cp"], out["Tw"]
+        n = self.n
         N_prev = self._hertz_load()
         N_h = np.maximum(N_prev, _MIN_NORMAL_FOR_HERTZ)
-        mo = self._plan(np.ascontiguousarray(_stack_vq(vQ, Tw)),
-                        np.ascontiguousarray(_omega_vec(omega3, Tw)), np.ascontiguousarray(Tw),
-                        np.ascontiguousarray(vG, dtype=float), N_h,
+        v_mat = np.empty((n, 3))
+        omega = np.empty((n, 3))
+        _jit.creep_inputs_kernel(vQ, omega3, Tw, v_mat, omega)
+        mo = self._plan(v_mat, omega, Tw, np.ascontiguousarray(vG, dtype=float), N_h,
                         np.ascontiguousarray(cp.curvature_wheel_rolling, dtype=float),
                         np.ascontiguousarray(cp.curvature_wheel_lateral, dtype=float),
                         np.ascontiguousarray(cp.curvature_rail_lateral, dtype=float),
                         self._plan_mu, self._mech_out)
-        k11, k22, k23, k33 = mo[:, 14], mo[:, 15], mo[:, 16], mo[:, 17]  # M_K11..M_K33
-        C = np.zeros((self.n, 3, 3))
-        C[:, 0, 0] = k11
-        C[:, 1, 1] = k22
-        C[:, 1, 2] = k23
-        C[:, 2, 1] = -k23
-        C[:, 2, 2] = k33
-        out.update(kalker=mo[:, 14:18].copy(), xi=mo[:, 0:3].copy(), speed=mo[:, 3].copy(), C=C,
-                   eps=mo[:, 13].copy(), hz=_Ellipse(mo[:, 4].copy(), mo[:, 5].copy()))
+        C = np.empty((n, 3, 3))
+        kal = np.empty((n, 4))
+        xi = np.empty((n, 3))
+        speed = np.empty(n)
+        eps = np.empty(n)
+        ha = np.empty(n)
+        hb = np.empty(n)
+        _jit.creep_outputs_kernel(mo, C, kal, xi, speed, eps, ha, hb)
+        out.update(kalker=kal, xi=xi, speed=speed, C=C, eps=eps, hz=_Ellipse(ha, hb))
         return out
 
     def _frame_rate_rows(self, m, d, cp, jpc, jrc, xipos, cos_a) -> np.ndarray:
@@ -911,6 +1106,10 @@ class WheelRailSolver:
         """Flange (second-contact) forces of §1.4.3, explicit. Returns force (n,3) world,
         normal force (n,), the flange point's w (n,) (NaN: none)."""
         n = self.n
+        if self._fast and self._geo_ready() and self._geo["fl_fused"]:
+            res = self._flange_fast(d, pre)
+            if res is not None:
+                return res
         F = np.zeros((n, 3))
         FN = np.zeros(n)
         cp = pre["cp"]
@@ -950,6 +1149,33 @@ class WheelRailSolver:
         FN = np.where(on, np.asarray(ff.normal_force), 0.0)
         self._flange_apply = (Qf, on)
         return F, FN, np.where(on, wf, np.nan)
+
+    def _flange_fast(self, d: mujoco.MjData, pre: dict):
+        """:meth:`_flange` + :meth:`_apply_flange` as two compiled calls (the contact at the
+        flange circles, then :func:`_solver_jit.flange_kernel`: the flange law of
+        mechanics.flange, the point velocities from ``cvel``, the ``xfrc_applied``). None where
+        an input is not finite (the numpy path then raises flange_force's message)."""
+        n = self.n
+        g = self._geo
+        if not (self.options.flange and g["any_wf"]):
+            return np.zeros((n, 3)), np.zeros(n), np.full(n, np.nan)
+        w_fl = g["w_fl"]  # the fixed flange circle, else the contact's (no flange point)
+        np.copyto(w_fl, pre["cp"].w, where=~g["has_wf"])
+        fp = self._contact_at_packed(pre["x_loc"], pre["RG_loc"], w_fl, g["fl"])
+        F = np.empty((n, 3))
+        FN = np.empty(n)
+        wf = np.empty(n)
+        Qf = np.empty((n, 3))
+        tr = self.vehicle.track
+        ok = _jit.flange_kernel(fp, pre["R"], pre["origin"], g["has_wf"], self.flange_w_fixed,
+                                d.xipos, d.cvel, d.subtree_com, g["rootid"], self.wheel_body,
+                                self.carrier_body, float(tr.rail_lateral_stiffness),
+                                float(tr.rail_lateral_damping), g["mu"], g["v_reg"],
+                                d.xfrc_applied, F, FN, wf, Qf)
+        if not ok:
+            return None
+        self._flange_apply = None  # applied by the kernel
+        return F, FN, wf
 
     def _flange_velocities(self, pre: dict, Qf: np.ndarray, xipos: np.ndarray):
         """Velocities (n, 3) of the material and frozen wheel points at the flange point."""

@@ -528,6 +528,47 @@ class Alignment:
         return LocalTrackFrame(origin=origin, R=R, s=s, curvature=kap,
                                cant=-np.sign(kap) * roll, roll=roll, heading=th)
 
+    def frames_into(self, px: np.ndarray, py: np.ndarray, s: np.ndarray, origin: np.ndarray,
+                    R: np.ndarray, curvature: np.ndarray, roll: np.ndarray,
+                    heading: np.ndarray) -> bool:
+        """:meth:`local_frame` (compiled, warm-started) into the caller's buffers: the per-step
+        entry point of the solver and the drive (no LocalTrackFrame, no allocations).
+
+        Parameters
+        ----------
+        px, py : (n,) [m]   horizontal coordinates of the points, C-contiguous float64
+        s : (n,) [m]        in: warm start (the previous step's ``s``); out: the projection
+        origin (n, 3), R (n, 3, 3), curvature, roll, heading (n,) : written, as the fields of
+            :class:`LocalTrackFrame`
+
+        Returns
+        -------
+        False (nothing written) without numba: call :meth:`local_frame` instead.
+        """
+        if not _NUMBA:
+            return False
+        _local_frame_kernel(px, py, s, False, *self._tables(), self._search_s,
+                            self._search_xy_c, NEWTON_ITERS, NEWTON_TOL, NEWTON_MAX_STEP,
+                            origin, R, curvature, roll, heading)
+        return True
+
+    @property
+    def _search_xy_c(self) -> np.ndarray:
+        xy = self.__dict__.get("_search_xy_contig")
+        if xy is None:
+            xy = np.ascontiguousarray(self._search_xy)
+            object.__setattr__(self, "_search_xy_contig", xy)
+        return xy
+
+    def roll_into(self, s: np.ndarray, out: np.ndarray) -> bool:
+        """:meth:`roll_at` of C-contiguous ``s`` (m,) into ``out`` (m,) (compiled); False (nothing
+        written) without numba."""
+        if not _NUMBA:
+            return False
+        t = self._tables()
+        _roll_kernel(s, *t[:6], t[11], out)
+        return True
+
     def roll_at(self, s: np.ndarray) -> np.ndarray:
         """Roll of the cross-section at arc lengths ``s`` (n,) [rad] (the roll of
         :meth:`centreline`, without the position integral)."""

@@ -136,29 +136,70 @@ class ConstantSpeedDrive:
         self._t0 = float(data.time)
 
     def _forward(self, model: mujoco.MjModel, data: mujoco.MjData) -> None:
-        bid = self.spec.body_id
         # Fresh kinematics and mass matrix at the current qpos (mj_step has integrated since the
         # last mj_forward).
         mujoco.mj_kinematics(model, data)
         mujoco.mj_comPos(model, data)
         mujoco.mj_crb(model, data)
         mujoco.mj_factorM(model, data)
+        self.kick(model, data)
+
+    def kick(self, model: mujoco.MjModel, data: mujoco.MjData) -> bool:
+        """The forward mode's velocity change on the position stage already in ``data``
+        (``xpos``, ``qLD`` at the current qpos: after ``mj_fwdPosition`` or ``mj_step1``).
+
+        The least impulsive change ``Δq̇ = M⁻¹ Jᵀ (V − J q̇) / (J M⁻¹ Jᵀ)`` of the module
+        docstring, with ``J = t·J_B``. :class:`wheelrail_mj.simulation.Simulation` calls it
+        inside the step, after ``mj_step1`` (whose position stage is the same, qvel-independent
+        one this method would otherwise recompute), and then recomputes MuJoCo's velocity stage
+        with the new qvel. Returns whether qvel changed.
+        """
+        bid = self.spec.body_id
+        nv = model.nv
+        buf = self.__dict__.get("_buf")
+        if buf is None or buf[0].shape[1] != nv:
+            # scratch of the per-step path: Jacobian (3, nv), the row J and M⁻¹Jᵀ (1, nv), the
+            # local frame of the one point (drive body origin)
+            buf = (np.zeros((3, nv)), np.zeros((1, nv)), np.zeros((1, nv)), np.zeros(1),
+                   np.zeros(1), np.zeros((1, 3)), np.zeros((1, 3, 3)), np.zeros(1),
+                   np.zeros(1), np.zeros(1))
+            self._buf = buf
+        jacp, J, minv_jt, px, py, origin, R, kap, roll, th = buf
         p = data.xpos[bid]
-        fr = self.vehicle.track.local_frame(p[None, :], self._s_hint)
-        self._s_hint = fr.s
-        t = fr.R[0, 0]
-        jacp = np.zeros((3, model.nv))
+        track = self.vehicle.track
+        alignment = getattr(track, "alignment", None)
+        ok = False
+        if self._s_hint is not None and alignment is not None and hasattr(alignment,
+                                                                            "frames_into"):
+            px[0] = p[0]
+            py[0] = p[1]
+            s = np.array(self._s_hint, dtype=float)
+            ok = alignment.frames_into(px, py, s, origin, R, kap, roll, th)
+        if ok:
+            self._s_hint = s
+            t = R[0, 0]
+        else:
+            fr = track.local_frame(p[None, :], self._s_hint)
+            self._s_hint = fr.s
+            t = fr.R[0, 0]
         mujoco.mj_jacBody(model, data, jacp, None, bid)
-        J = t @ jacp
-        minv_jt = J.copy()
-        mujoco.mj_solveM(model, data, minv_jt[None, :], J[None, :])
-        a = float(J @ minv_jt)
+        np.dot(t, jacp, out=J[0])
+        mujoco.mj_solveM(model, data, minv_jt, J)
+        Jr = J[0]
+        mj = minv_jt[0]
+        a = float(Jr @ mj)
         if a <= 0.0:
-            return
-        err = self.speed - float(J @ data.qvel)
+            return False
+        err = self.speed - float(Jr @ data.qvel)
         lam = err / a
-        data.qvel[:] += minv_jt * lam
+        data.qvel[:] += mj * lam
         self.last_force = lam / model.opt.timestep
+        return True
+
+    def fused(self) -> bool:
+        """Whether :meth:`kick` can run inside the step (forward mode: only qvel is set; the
+        pivot and frame modes set qpos too, so they stay before the step)."""
+        return self.spec.mode == "forward"
 
 
 def make_drive(vehicle: Any, speed: float | None = None) -> ConstantSpeedDrive | None:
