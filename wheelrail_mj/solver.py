@@ -473,7 +473,10 @@ class WheelRailSolver:
     def _hertz_load(self) -> np.ndarray:
         """Normal force (n,) [N] for this step's Hertz ellipse: the previous step's λ (seed
         §1.3.2; module docstring: the extrapolation 2 λ_{n−1} − λ_{n−2} was measured worse)."""
-        return np.where(np.isfinite(self.normal_prev), self.normal_prev, self._static_guess())
+        N = self.normal_prev
+        if np.isfinite(N).all():  # every step but the first: no static guess to build
+            return N
+        return np.where(np.isfinite(N), N, self._static_guess())
 
     def _mid_velocity(self, qvel: np.ndarray) -> np.ndarray:
         """``v_n ≈ 1.5 v_{n−1/2} − 0.5 v_{n−3/2}``: the velocity at the step's position time,
@@ -793,6 +796,7 @@ class WheelRailSolver:
         self._xfrc = None
         self._geo: Any = None  # the packed geometry path's buffers (_geo_setup, first use)
         self._packed_now: tuple | None = None
+        self._vmap_cache: tuple | None = None
         self._sparse = bool(mujoco.mj_isSparse(m))
         self._damping = np.asarray(m.dof_damping, dtype=float)
         # Woodbury solve over MuJoCo's sparse factor (_solver_sparse; cost linear in the number
@@ -1075,6 +1079,15 @@ class WheelRailSolver:
         Js = point_rows(jpc, jrc, x_site - xipos[self.carrier_body], t1[:, None, :])[:, 0, :]
         return (dh_ds * cos_a)[:, None] * Js
 
+    def _velocity_map_used(self, m: mujoco.MjModel) -> bool:
+        """:func:`velocity_map_used`, cached on what it reads (integrator, disable flags,
+        whether any dof is damped): the enum look-ups cost more than the test."""
+        key = (int(m.opt.integrator), int(m.opt.disableflags), bool(m.dof_damping.any()))
+        c = self._vmap_cache
+        if c is None or c[0] != key:
+            c = self._vmap_cache = (key, velocity_map_used(m))
+        return c[1]
+
     def _static_guess(self) -> np.ndarray:
         """Weight per wheel (N): total mass × g / n, the Hertz seed of the very first step."""
         m = self.vehicle.model
@@ -1090,14 +1103,14 @@ class WheelRailSolver:
         self._solve_a0 = bool(self._fast and self.sparse_solve and self.euler_shortcut
                               and d.nefc == d.ne)
         if self._solve_a0:
-            return np.array(d.qacc_smooth), self._Mbuf, velocity_map_used(m)
+            return np.array(d.qacc_smooth), self._Mbuf, self._velocity_map_used(m)
         mujoco.mj_fwdConstraint(m, d)
         a0 = np.array(d.qacc)
         if self._fast:
             # H is assembled inside the kernel from MuJoCo's sparse rows; P is a flag here
             if not self.sparse_solve:  # the sparse solve reads MuJoCo's qLD and M
                 mujoco.mj_fullM(m, d, self._Mbuf)
-            return a0, self._Mbuf, velocity_map_used(m)
+            return a0, self._Mbuf, self._velocity_map_used(m)
         H = constrained_hessian(m, d)
         P = velocity_map(m, d, _full_M(m, d), h)
         return a0, H, P
@@ -1335,12 +1348,12 @@ class WheelRailSolver:
         side = np.asarray(self.vehicle.side_sign)
         # the flange is at s < 0, i.e. w·side < 0; past the tip: w·side < tip·side
         climbed = np.isfinite(tip) & (w * side < tip * side)
-        for i in np.flatnonzero(climbed):
+        for i in np.flatnonzero(climbed) if climbed.any() else ():
             self.events.append(LiftEvent(d.time, int(i), self.vehicle.names[i], "flange-climb",
                                          float(w[i])))
             self.stop_requested = True
         lifted = ~self.engaged & (gap > LIFT_DERAIL_GAP)
-        for i in np.flatnonzero(lifted):
+        for i in np.flatnonzero(lifted) if lifted.any() else ():
             self.events.append(LiftEvent(d.time, int(i), self.vehicle.names[i], "derail-lift",
                                          float(gap[i])))
             self.stop_requested = True
@@ -1374,13 +1387,15 @@ class WheelRailSolver:
     def _record(self, pre, lam, F, Ff, FNf, wf, lifting, gap) -> StepContact:
         cp = pre["cp"]
         hz = pre["hz"]
+        # the contact's arrays are views of the geometry's reused buffers on the fast path:
+        # the StepContact owns copies
         return StepContact(
-            normal_force=lam, gap=gap, Q=pre["Qw"], P=pre["Pw"], T=pre["Tw"], normal=pre["nw"],
-            creepage=pre["xi"], creep_force=F, saturation=pre["eps"], flange_force=Ff,
-            flange_normal_force=FNf, flange_w=wf,
+            normal_force=lam, gap=np.array(gap), Q=pre["Qw"], P=pre["Pw"], T=pre["Tw"],
+            normal=pre["nw"], creepage=pre["xi"], creep_force=F, saturation=pre["eps"],
+            flange_force=Ff, flange_normal_force=FNf, flange_w=wf,
             semi_axes=np.stack([np.asarray(hz.a), np.asarray(hz.b)], axis=1),
-            speed=pre["speed"], contact_angle=np.asarray(cp.contact_angle),
-            rolling_radius=np.asarray(cp.rolling_radius), w=np.asarray(cp.w),
+            speed=pre["speed"], contact_angle=np.array(cp.contact_angle),
+            rolling_radius=np.array(cp.rolling_radius), w=np.array(cp.w),
             lifting=lifting, engaged=self.engaged.copy(), frame_R=pre["R"],
             frame_origin=pre["origin"], kalker=pre["kalker"], x_local=pre["x_loc"],
             RG_local=pre["RG_loc"],
