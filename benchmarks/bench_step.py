@@ -17,6 +17,7 @@ from collections import defaultdict
 import _common
 import mujoco
 
+from wheelrail_mj import _solver_jit as solver_jit
 from wheelrail_mj import solver as solver_mod
 from wheelrail_mj import track as track_mod
 from wheelrail_mj.simulation import Simulation
@@ -128,6 +129,14 @@ def breakdown() -> None:
             T.wrap(s.mechanics, name, "mechanics (creep, Hertz, flange)")
         T.wrap(track_mod.Alignment, "local_frame", "local track frames")
         T.wrap(track_mod.Alignment, "roll_at", "local track frames")
+        # the fast path's entry points (packed geometry, compiled frames, fused mechanics and
+        # flange kernel, the drive inside the step with its velocity-stage recomputation)
+        T.wrap(track_mod.Alignment, "frames_into", "local track frames")
+        T.wrap(track_mod.Alignment, "roll_into", "local track frames")
+        T.wrap(s, "_contact_at_packed", "geometry (contact search)")
+        if s._plan is not None:
+            T.wrap(s, "_plan", "mechanics (creep, Hertz, flange)")
+        T.wrap(solver_jit, "flange_kernel", "mechanics (creep, Hertz, flange)")
         T.wrap(s, "_point_rows_fast", "rows / Jacobians")
         T.wrap(s, "_jacobians", "rows / Jacobians")
         T.wrap(solver_mod, "point_rows", "rows / Jacobians")
@@ -142,6 +151,9 @@ def breakdown() -> None:
         T.wrap(mujoco, "mj_mulM", "MuJoCo mj_step2 [fast: mj_Euler]")
         if sim.drive is not None:
             T.wrap(sim.drive, "before_step", "drive callback")
+            T.wrap(sim.drive, "kick", "drive callback")
+            for fn in ("mj_fwdVelocity", "mj_sensorVel", "mj_energyVel"):
+                T.wrap(mujoco, fn, "drive callback")
         t0 = time.perf_counter()
         for _ in range(PROFILE_STEPS):
             sim.step()
@@ -175,7 +187,7 @@ class _GeomProxy:
 
     def __getattr__(self, name):
         fn = getattr(self._g, name)
-        if name not in ("solve_contact", "contact_at"):
+        if name not in ("solve_contact", "contact_at", "solve_contact_packed"):
             return fn
         acc = self._timers.t
 
