@@ -560,6 +560,16 @@ class Alignment:
             object.__setattr__(self, "_search_xy_contig", xy)
         return xy
 
+    def centre_into(self, s: np.ndarray, pos: np.ndarray, heading: np.ndarray,
+                    curvature: np.ndarray, roll: np.ndarray) -> bool:
+        """:meth:`centreline` of C-contiguous ``s`` (m,) into the caller's buffers (pos (m, 3)
+        with z = 0, heading, curvature, roll (m,)), compiled (the same Gauss–Legendre integral
+        and chord continuation, equal to round-off); False (nothing written) without numba."""
+        if not _NUMBA:
+            return False
+        _centre_kernel(s, *self._tables(), pos, heading, curvature, roll)
+        return True
+
     def roll_into(self, s: np.ndarray, out: np.ndarray) -> bool:
         """:meth:`roll_at` of C-contiguous ``s`` (m,) into ``out`` (m,) (compiled); False (nothing
         written) without numba."""
@@ -885,6 +895,20 @@ def _local_frame_kernel(px, py, s, cold, s0, k0, dk, r0, dr, th0, ks, kxy, kseg,
         kap_out[i] = kap
         roll_out[i] = roll
         th_out[i] = th
+
+
+@_jit
+def _centre_kernel(s, s0, k0, dk, r0, dr, th0, ks, kxy, kseg, glx, glw, nseg, last, pos,
+                   th_out, kap_out, roll_out):
+    for i in range(s.shape[0]):
+        x, y, th, kap, roll = _centre_scalar(s[i], s0, k0, dk, r0, dr, th0, ks, kxy, kseg, glx,
+                                             glw, nseg, last)
+        pos[i, 0] = x
+        pos[i, 1] = y
+        pos[i, 2] = 0.0
+        th_out[i] = th
+        kap_out[i] = kap
+        roll_out[i] = roll
 
 
 @_jit

@@ -33,6 +33,7 @@ call (or after :meth:`ConstantSpeedDrive.reset`).
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -94,8 +95,17 @@ class ConstantSpeedDrive:
     def apply(self, model: mujoco.MjModel, data: mujoco.MjData, s: float) -> None:
         """Set the driven joints to the centreline pose at arc length ``s`` [m] and speed V."""
         track = self.vehicle.track
-        pos, th, kap, _ = track.centreline(np.array([s]))
-        c, sn = float(np.cos(th[0])), float(np.sin(th[0]))
+        alignment = getattr(track, "alignment", None)
+        cb = self.__dict__.get("_cbuf")
+        if cb is None:  # scratch of the per-step centreline (s, position, heading, κ, roll)
+            cb = self._cbuf = (np.zeros(1), np.zeros((1, 3)), np.zeros(1), np.zeros(1),
+                               np.zeros(1))
+        cb[0][0] = s
+        if hasattr(alignment, "centre_into") and alignment.centre_into(*cb):
+            _, pos, th, kap, _ = cb
+        else:
+            pos, th, kap, _ = track.centreline(np.array([s]))
+        c, sn = math.cos(th[0]), math.sin(th[0])
         k = float(kap[0])
         lon, lat = self._offset[0], self._offset[1]
         # Reference point = C(s) + lon t + lat n (horizontal), n = (−sin, cos); d/ds: t' = κ n,
