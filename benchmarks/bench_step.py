@@ -138,6 +138,7 @@ def breakdown() -> None:
             T.wrap(s, "_plan", "mechanics (creep, Hertz, flange)")
         T.wrap(solver_jit, "flange_kernel", "mechanics (creep, Hertz, flange)")
         T.wrap(s, "_point_rows_fast", "rows / Jacobians")
+        T.wrap(solver_jit, "prepare_rows_kernel", "rows / Jacobians")
         T.wrap(s, "_jacobians", "rows / Jacobians")
         T.wrap(solver_mod, "point_rows", "rows / Jacobians")
         T.wrap(s, "_a0_and_maps", "MuJoCo a0 (fwdActuation..Constraint) + M")

@@ -443,3 +443,47 @@ def creep_outputs_kernel(mo, C, kal, xi, speed, eps, a, b):
         C[i, 1, 2] = mo[i, 16]
         C[i, 2, 1] = -mo[i, 16]
         C[i, 2, 2] = mo[i, 17]
+
+
+@_jit
+def _chain_dot(rows, r, b, body_dofnum, body_parentid, body_dofadr, dof_parentid, x):
+    """rows[r] · x over the dof chain of body b (the rows are zero elsewhere)."""
+    while b > 0 and body_dofnum[b] == 0:
+        b = body_parentid[b]
+    if b <= 0:
+        return 0.0
+    acc = 0.0
+    j = body_dofadr[b] + body_dofnum[b] - 1
+    while j >= 0:
+        acc += rows[r, j] * x[j]
+        j = dof_parentid[j]
+    return acc
+
+
+@_jit
+def prepare_rows_kernel(packed, R, origin, x_site, frame_R, cdof, subtree_com, body_rootid,
+                        body_dofadr, body_dofnum, body_parentid, dof_parentid, row_body, row_rot,
+                        qvel, qv, Qw, Pw, Tw, Rw, cos_a, pt, dr, rows, vel, vel_mid, v_mat,
+                        omega):
+    """WheelRailSolver._prepare_fast's arithmetic in one call: :func:`world_rows_kernel`, the
+    6n rows by :func:`point_rows_kernel` (into the zero-off-chain buffer ``rows``), their
+    products with qvel and with the extrapolated velocity qv for the first 5n rows (``vel``,
+    ``vel_mid`` (5n,), along each row's dof chain: O(chain), not O(nv)) and the mechanics
+    kernel's inputs from ``vel_mid`` (:func:`creep_inputs_kernel`)."""
+    n = packed.shape[0]
+    world_rows_kernel(packed, R, origin, x_site, frame_R, Qw, Pw, Tw, Rw, cos_a, pt, dr)
+    point_rows_kernel(cdof, subtree_com, body_rootid, body_dofadr, body_dofnum, body_parentid,
+                      dof_parentid, row_body, pt, dr, row_rot, rows, False)
+    for r in range(5 * n):
+        b = row_body[r]
+        vel[r] = _chain_dot(rows, r, b, body_dofnum, body_parentid, body_dofadr, dof_parentid,
+                            qvel)
+        vel_mid[r] = _chain_dot(rows, r, b, body_dofnum, body_parentid, body_dofadr,
+                                dof_parentid, qv)
+    for i in range(n):
+        a0 = vel_mid[n + 3 * i]
+        a1 = vel_mid[n + 3 * i + 1]
+        a2 = vel_mid[n + 3 * i + 2]
+        for c in range(3):
+            v_mat[i, c] = a0 * Tw[i, 0, c] + a1 * Tw[i, 1, c]
+            omega[i, c] = a2 * Tw[i, 2, c]

@@ -917,16 +917,23 @@ class WheelRailSolver:
         if now is None or now[0] is not cp:
             return self._prepare_fast_numpy(m, d, cp, R, origin, x_loc, RG_loc)
         packed = now[1]
-        # x_site: the wheel centres G gathered by _geometry_fast this step
-        _jit.world_rows_kernel(packed, R, origin, g["x_site"], self._frame_R, Qw, Pw, Tw, Rw,
-                               cos_a, self._row_pt, self._row_dir)
-        nw = Rw[:, 2]
-        rows = self._point_rows_fast(d, self._row_body, self._row_pt, self._row_dir,
-                                     self._row_rot, self._rows)
         qvel = d.qvel.copy()
+        qv = self._mid_velocity(qvel)
+        vel = np.empty(5 * n)
+        vel_mid = np.empty(5 * n)
+        v_mat = np.empty((n, 3))
+        omega = np.empty((n, 3))
+        rootid, dofadr, dofnum, parentid, dofpar = self._tree
+        # x_site: the wheel centres G gathered by _geometry_fast this step
+        _jit.prepare_rows_kernel(packed, R, origin, g["x_site"], self._frame_R, d.cdof,
+                                 d.subtree_com, rootid, dofadr, dofnum, parentid, dofpar,
+                                 self._row_body, self._row_rot, qvel, qv, Qw, Pw, Tw, Rw, cos_a,
+                                 self._row_pt, self._row_dir, self._rows, vel, vel_mid, v_mat,
+                                 omega)
+        nw = Rw[:, 2]
+        rows = self._rows
         Jn = rows[:n]
         Jc = rows[n: 4 * n].reshape(n, 3, -1)
-        vel = rows[: 5 * n] @ qvel
         Jn_rate = Jn
         if not self._straight:
             s2, roll2 = g["s2"], g["roll2"]
@@ -936,19 +943,19 @@ class WheelRailSolver:
             if not self.vehicle.track.alignment.roll_into(s2, roll2):
                 roll2[:] = self.vehicle.track.alignment.roll_at(s2)
             droll = (roll2[:n] - roll2[n:]) / (2 * FRAME_RATE_DS)
-            if np.any(droll):
+            if droll.any():
                 Q_loc = cp.Q
                 dh_ds = -droll * (Q_loc[:, 1] + cp.tan_alpha * Q_loc[:, 2])
                 Jn_rate = Jn + (dh_ds * cos_a)[:, None] * rows[5 * n:]
-        qv = self._mid_velocity(qvel)
-        vel_mid = vel if qv is qvel else rows[: 5 * n] @ qv
-        vc = vel_mid[n: 4 * n].reshape(n, 3)
+        xipos = d.xipos
         out = dict(
             cp=cp, R=R, origin=origin, x_loc=x_loc, RG_loc=RG_loc, Qw=Qw, Pw=Pw, Tw=Tw, nw=nw,
-            Jn=Jn, Jn_rate=Jn_rate, cos_a=cos_a, Jc=Jc, rc=Qw - d.xipos[self.carrier_body],
-            rw=Qw - d.xipos[self.wheel_body], qvel=qvel, Jc_qvel=vel[n: 4 * n],
+            Jn=Jn, Jn_rate=Jn_rate, cos_a=cos_a, Jc=Jc, rc=Qw - xipos[self.carrier_body],
+            rw=Qw - xipos[self.wheel_body], qvel=qvel, Jc_qvel=vel[n: 4 * n],
         )
-        return self._creep_terms(out, vc[:, :2], vc[:, 2], vel_mid[4 * n:])
+        vc = vel_mid[n: 4 * n].reshape(n, 3)
+        return self._creep_terms(out, vc[:, :2], vc[:, 2], vel_mid[4 * n:],
+                                 world=(v_mat, omega))
 
     def _prepare_fast_numpy(self, m, d, cp, R, origin, x_loc, RG_loc):
         """:meth:`_prepare_fast` where the packed geometry path does not apply (a custom
@@ -996,13 +1003,14 @@ class WheelRailSolver:
         )
         return self._creep_terms(out, vc[:, :2], vc[:, 2], vel_mid[4 * n:])
 
-    def _creep_terms(self, out: dict, vQ: np.ndarray, omega3: np.ndarray, vG: np.ndarray):
+    def _creep_terms(self, out: dict, vQ: np.ndarray, omega3: np.ndarray, vG: np.ndarray,
+                     world: tuple | None = None):
         """Explicit creepages (1.27–1.29), the Hertz ellipse of the previous λ and the creep
         coefficients (1.30) with the secant saturation; added to the step's dict ``out``."""
         v = self.vehicle
         cp, Tw = out["cp"], out["Tw"]
         if self._fast and self._plan is not None:
-            return self._creep_terms_fused(out, vQ, omega3, vG)
+            return self._creep_terms_fused(out, vQ, omega3, vG, world)
         cr = self.mechanics.creepages(_stack_vq(vQ, Tw), _omega_vec(omega3, Tw), Tw, vG)
         xi = np.stack([cr.xi_x, cr.xi_y, cr.xi_sp], axis=1)
         speed = np.asarray(cr.speed)
@@ -1032,7 +1040,7 @@ class WheelRailSolver:
         return out
 
     def _creep_terms_fused(self, out: dict, vQ: np.ndarray, omega3: np.ndarray,
-                           vG: np.ndarray) -> dict:
+                           vG: np.ndarray, world: tuple | None = None) -> dict:
         """:meth:`_creep_terms` as one call of helper G's fused mechanics kernel
         (:func:`wheelrail_mj.kernels.mechanics.mechanics_plan`: creepages 1.27–1.29, Hertz and
         the creep law's coefficients and saturation, same equations)."""
@@ -1040,9 +1048,12 @@ class WheelRailSolver:
         n = self.n
         N_prev = self._hertz_load()
         N_h = np.maximum(N_prev, _MIN_NORMAL_FOR_HERTZ)
-        v_mat = np.empty((n, 3))
-        omega = np.empty((n, 3))
-        _jit.creep_inputs_kernel(vQ, omega3, Tw, v_mat, omega)
+        if world is None:
+            v_mat = np.empty((n, 3))
+            omega = np.empty((n, 3))
+            _jit.creep_inputs_kernel(vQ, omega3, Tw, v_mat, omega)
+        else:  # (v_Q without its normal part, ω's T3 part) (n, 3) world, already computed
+            v_mat, omega = world
         mo = self._plan(v_mat, omega, Tw, np.ascontiguousarray(vG, dtype=float), N_h,
                         np.ascontiguousarray(cp.curvature_wheel_rolling, dtype=float),
                         np.ascontiguousarray(cp.curvature_wheel_lateral, dtype=float),
