@@ -487,3 +487,37 @@ def prepare_rows_kernel(packed, R, origin, x_site, frame_R, cdof, subtree_com, b
         for c in range(3):
             v_mat[i, c] = a0 * Tw[i, 0, c] + a1 * Tw[i, 1, c]
             omega[i, c] = a2 * Tw[i, 2, c]
+
+
+@_jit
+def apply_contact_kernel(xfrc, carrier, wheel, Qw, xipos, lam, F, nw, Tw):
+    """:func:`apply_kernel` from the solution itself: normal force ``λ R3`` at Q on the carrier,
+    creep force ``F1 T1 + F2 T2`` at Q and spin moment ``M3 T3`` on the wheel (1.14–1.15,
+    1.27–1.30), lever arms from the bodies' centres of mass ``xipos``."""
+    for i in range(carrier.shape[0]):
+        c = carrier[i]
+        w = wheel[i]
+        fn0 = lam[i] * nw[i, 0]
+        fn1 = lam[i] * nw[i, 1]
+        fn2 = lam[i] * nw[i, 2]
+        rc0 = Qw[i, 0] - xipos[c, 0]
+        rc1 = Qw[i, 1] - xipos[c, 1]
+        rc2 = Qw[i, 2] - xipos[c, 2]
+        xfrc[c, 0] += fn0
+        xfrc[c, 1] += fn1
+        xfrc[c, 2] += fn2
+        xfrc[c, 3] += rc1 * fn2 - rc2 * fn1
+        xfrc[c, 4] += rc2 * fn0 - rc0 * fn2
+        xfrc[c, 5] += rc0 * fn1 - rc1 * fn0
+        ft0 = F[i, 0] * Tw[i, 0, 0] + F[i, 1] * Tw[i, 1, 0]
+        ft1 = F[i, 0] * Tw[i, 0, 1] + F[i, 1] * Tw[i, 1, 1]
+        ft2 = F[i, 0] * Tw[i, 0, 2] + F[i, 1] * Tw[i, 1, 2]
+        rw0 = Qw[i, 0] - xipos[w, 0]
+        rw1 = Qw[i, 1] - xipos[w, 1]
+        rw2 = Qw[i, 2] - xipos[w, 2]
+        xfrc[w, 0] += ft0
+        xfrc[w, 1] += ft1
+        xfrc[w, 2] += ft2
+        xfrc[w, 3] += rw1 * ft2 - rw2 * ft1 + F[i, 2] * Tw[i, 2, 0]
+        xfrc[w, 4] += rw2 * ft0 - rw0 * ft2 + F[i, 2] * Tw[i, 2, 1]
+        xfrc[w, 5] += rw0 * ft1 - rw1 * ft0 + F[i, 2] * Tw[i, 2, 2]

@@ -460,6 +460,7 @@ class WheelRailSolver:
         n = self.n
         self.warm: Any = None
         self.s_hint: np.ndarray | None = None
+        self._s_prev: np.ndarray | None = None  # the step before's s (fast path's warm start)
         self.normal_prev = np.full(n, np.nan)
         self.engaged = np.ones(n, dtype=bool)
         self.events: list[LiftEvent] = []
@@ -503,6 +504,7 @@ class WheelRailSolver:
             self.s_hint = x[:, 0].copy()
         else:
             fr = v.track.local_frame(x, self.s_hint, fast=self._fast)
+            self._s_prev = None  # the fast path's extrapolation restarts from here
             self.s_hint = np.asarray(fr.s)
             R = np.asarray(fr.R)  # rows IC1..3 in world
             origin = np.asarray(fr.origin)
@@ -587,10 +589,11 @@ class WheelRailSolver:
         else:
             R = np.empty((n, 3, 3))
             if g["frames"] is not None and self.s_hint is not None:
-                s = np.array(self.s_hint, dtype=float)
+                s = _extrapolated_hint(self.s_hint, self._s_prev)
                 fr_ok = g["frames"].frames_into(x_site[:, 0].copy(), x_site[:, 1].copy(), s,
                                                 origin, R, g["kap"], g["roll"], g["th"])
             if fr_ok:
+                self._s_prev = self.s_hint
                 self.s_hint = s
             else:
                 fr = self.vehicle.track.local_frame(x_site, self.s_hint, fast=True)
@@ -947,11 +950,10 @@ class WheelRailSolver:
                 Q_loc = cp.Q
                 dh_ds = -droll * (Q_loc[:, 1] + cp.tan_alpha * Q_loc[:, 2])
                 Jn_rate = Jn + (dh_ds * cos_a)[:, None] * rows[5 * n:]
-        xipos = d.xipos
+        # (the lever arms Q − xipos are formed in apply_contact_kernel)
         out = dict(
             cp=cp, R=R, origin=origin, x_loc=x_loc, RG_loc=RG_loc, Qw=Qw, Pw=Pw, Tw=Tw, nw=nw,
-            Jn=Jn, Jn_rate=Jn_rate, cos_a=cos_a, Jc=Jc, rc=Qw - xipos[self.carrier_body],
-            rw=Qw - xipos[self.wheel_body], qvel=qvel, Jc_qvel=vel[n: 4 * n],
+            Jn=Jn, Jn_rate=Jn_rate, cos_a=cos_a, Jc=Jc, qvel=qvel, Jc_qvel=vel[n: 4 * n],
         )
         vc = vel_mid[n: 4 * n].reshape(n, 3)
         return self._creep_terms(out, vc[:, :2], vc[:, 2], vel_mid[4 * n:],
@@ -1372,13 +1374,14 @@ class WheelRailSolver:
     def _apply(self, d: mujoco.MjData, pre: dict, lam: np.ndarray, F: np.ndarray) -> None:
         """Normal force on the carrier at Q, creep force and spin moment on the wheel body."""
         Tw, nw = pre["Tw"], pre["nw"]
+        if self._fast:
+            _jit.apply_contact_kernel(d.xfrc_applied, self.carrier_body, self.wheel_body,
+                                      pre["Qw"], d.xipos, np.ascontiguousarray(lam, dtype=float),
+                                      np.ascontiguousarray(F, dtype=float), nw, Tw)
+            return
         fN = lam[:, None] * nw
         ft = F[:, 0:1] * Tw[:, 0] + F[:, 1:2] * Tw[:, 1]
         mz = F[:, 2:3] * Tw[:, 2]
-        if self._fast:
-            _jit.apply_kernel(d.xfrc_applied, self.carrier_body, self.wheel_body, pre["rc"],
-                              pre["rw"], fN, ft, mz)
-            return
         xf = np.zeros((d.xfrc_applied.shape[0], 6))
         np.add.at(xf, self.carrier_body, np.concatenate([fN, _cross(pre["rc"], fN)], axis=1))
         np.add.at(xf, self.wheel_body, np.concatenate([ft, _cross(pre["rw"], ft) + mz], axis=1))
@@ -1572,6 +1575,15 @@ def velocity_map_used(m: mujoco.MjModel) -> bool:
         return False
     return not (m.opt.integrator == mujoco.mjtIntegrator.mjINT_EULER and (
         m.opt.disableflags & mujoco.mjtDisableBit.mjDSBL_EULERDAMP))
+
+
+def _extrapolated_hint(s: np.ndarray, s_prev: np.ndarray | None) -> np.ndarray:
+    """Warm start of the local-frame Newton: ``2 s − s_prev`` (the points move ~V h per step;
+    the linear extrapolation leaves ~a h², one Newton evaluation fewer than starting at s, the
+    same root to NEWTON_TOL); s itself where there is no previous step. A new array."""
+    if s_prev is None or s_prev.shape != s.shape:
+        return np.array(s, dtype=float)
+    return 2.0 * s - s_prev
 
 
 def _stack_vq(vQ: np.ndarray, Tw: np.ndarray) -> np.ndarray:

@@ -60,6 +60,7 @@ class ConstantSpeedDrive:
     _q0: np.ndarray = field(default_factory=lambda: np.zeros(3), repr=False)
     _h0: float = field(default=0.0, repr=False)
     _s_hint: np.ndarray | None = field(default=None, repr=False)
+    _s_prev: np.ndarray | None = field(default=None, repr=False)
 
     def __post_init__(self) -> None:
         spec = self.vehicle.drive
@@ -78,6 +79,7 @@ class ConstantSpeedDrive:
         """Forget the reference (the next call takes t0, s0 from the current state)."""
         self._t0 = None
         self._s_hint = None
+        self._s_prev = None
 
     def __call__(self, sim: Any) -> None:
         self.before_step(sim.model, sim.data)
@@ -183,13 +185,19 @@ class ConstantSpeedDrive:
                                                                             "frames_into"):
             px[0] = p[0]
             py[0] = p[1]
-            s = np.array(self._s_hint, dtype=float)
+            # warm start 2 s − s_prev (the body moves ~V h per step: one Newton evaluation
+            # fewer, the same root to the track's NEWTON_TOL)
+            prev = self._s_prev
+            s = (2.0 * self._s_hint - prev if prev is not None
+                 else np.array(self._s_hint, dtype=float))
             ok = alignment.frames_into(px, py, s, origin, R, kap, roll, th)
         if ok:
+            self._s_prev = self._s_hint
             self._s_hint = s
             t = R[0, 0]
         else:
             fr = track.local_frame(p[None, :], self._s_hint)
+            self._s_prev = None
             self._s_hint = fr.s
             t = fr.R[0, 0]
         mujoco.mj_jacBody(model, data, jacp, None, bid)
