@@ -115,6 +115,7 @@ distinct body (a C call, ~1 µs).
 from __future__ import annotations
 
 import dataclasses
+import math
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -745,7 +746,9 @@ class WheelRailSolver:
         d.xfrc_applied[:] = user  # what the user put there stays theirs
         if not self.frozen:
             self._qvel_prev = qvel_start
-        if not (np.isfinite(d.qpos).all() and np.isfinite(d.qvel).all()):
+        # one sum each: NaN or ±inf anywhere makes it non-finite (a finite sum overflowing to
+        # inf needs |q| ~ 1e308: diverged as well)
+        if not (math.isfinite(d.qpos.sum()) and math.isfinite(d.qvel.sum())):
             raise DivergenceError(
                 f"{self.vehicle.path}: the state became non-finite at t = {d.time:.6g} s with "
                 f"dt = {m.opt.timestep:g} s: the step diverged; try a smaller --dt "
@@ -1066,10 +1069,10 @@ class WheelRailSolver:
         xi = np.empty((n, 3))
         speed = np.empty(n)
         eps = np.empty(n)
-        ha = np.empty(n)
-        hb = np.empty(n)
-        _jit.creep_outputs_kernel(mo, C, kal, xi, speed, eps, ha, hb)
-        out.update(kalker=kal, xi=xi, speed=speed, C=C, eps=eps, hz=_Ellipse(ha, hb))
+        semi = np.empty((n, 2))  # Hertz a, b: the record's semi_axes, the ellipse's views
+        _jit.creep_outputs_kernel(mo, C, kal, xi, speed, eps, semi[:, 0], semi[:, 1])
+        out.update(kalker=kal, xi=xi, speed=speed, C=C, eps=eps,
+                   hz=_Ellipse(semi[:, 0], semi[:, 1]), semi_axes=semi)
         return out
 
     def _frame_rate_rows(self, m, d, cp, jpc, jrc, xipos, cos_a) -> np.ndarray:
@@ -1407,7 +1410,8 @@ class WheelRailSolver:
             normal_force=lam, gap=np.array(gap), Q=pre["Qw"], P=pre["Pw"], T=pre["Tw"],
             normal=pre["nw"], creepage=pre["xi"], creep_force=F, saturation=pre["eps"],
             flange_force=Ff, flange_normal_force=FNf, flange_w=wf,
-            semi_axes=np.stack([np.asarray(hz.a), np.asarray(hz.b)], axis=1),
+            semi_axes=(pre["semi_axes"] if "semi_axes" in pre else
+                       np.stack([np.asarray(hz.a), np.asarray(hz.b)], axis=1)),
             speed=pre["speed"], contact_angle=np.array(cp.contact_angle),
             rolling_radius=np.array(cp.rolling_radius), w=np.array(cp.w),
             lifting=lifting, engaged=self.engaged.copy(), frame_R=pre["R"],

@@ -166,23 +166,13 @@ class ConstantSpeedDrive:
         one this method would otherwise recompute), and then recomputes MuJoCo's velocity stage
         with the new qvel. Returns whether qvel changed.
         """
-        bid = self.spec.body_id
-        nv = model.nv
         buf = self.__dict__.get("_buf")
-        if buf is None or buf[0].shape[1] != nv:
-            # scratch of the per-step path: Jacobian (3, nv), the row J and M⁻¹Jᵀ (1, nv), the
-            # local frame of the one point (drive body origin)
-            buf = (np.zeros((3, nv)), np.zeros((1, nv)), np.zeros((1, nv)), np.zeros(1),
-                   np.zeros(1), np.zeros((1, 3)), np.zeros((1, 3, 3)), np.zeros(1),
-                   np.zeros(1), np.zeros(1))
-            self._buf = buf
-        jacp, J, minv_jt, px, py, origin, R, kap, roll, th = buf
+        if buf is None or buf[0] is not model:
+            buf = self._buf = self._kick_buffers(model)
+        _, bid, frames, jacp, J, minv_jt, px, py, origin, R, kap, roll, th = buf
         p = data.xpos[bid]
-        track = self.vehicle.track
-        alignment = getattr(track, "alignment", None)
-        ok = False
-        if self._s_hint is not None and alignment is not None and hasattr(alignment,
-                                                                            "frames_into"):
+        s = None
+        if self._s_hint is not None and frames is not None:
             px[0] = p[0]
             py[0] = p[1]
             # warm start 2 s − s_prev (the body moves ~V h per step: one Newton evaluation
@@ -190,29 +180,42 @@ class ConstantSpeedDrive:
             prev = self._s_prev
             s = (2.0 * self._s_hint - prev if prev is not None
                  else np.array(self._s_hint, dtype=float))
-            ok = alignment.frames_into(px, py, s, origin, R, kap, roll, th)
-        if ok:
+            if not frames.frames_into(px, py, s, origin, R, kap, roll, th):
+                s = None
+        if s is not None:
             self._s_prev = self._s_hint
             self._s_hint = s
             t = R[0, 0]
         else:
-            fr = track.local_frame(p[None, :], self._s_hint)
+            fr = self.vehicle.track.local_frame(p[None, :], self._s_hint)
             self._s_prev = None
             self._s_hint = fr.s
             t = fr.R[0, 0]
         mujoco.mj_jacBody(model, data, jacp, None, bid)
-        np.dot(t, jacp, out=J[0])
-        mujoco.mj_solveM(model, data, minv_jt, J)
         Jr = J[0]
+        np.dot(t, jacp, out=Jr)
+        mujoco.mj_solveM(model, data, minv_jt, J)
         mj = minv_jt[0]
-        a = float(Jr @ mj)
+        a = Jr @ mj
         if a <= 0.0:
             return False
-        err = self.speed - float(Jr @ data.qvel)
-        lam = err / a
-        data.qvel[:] += mj * lam
-        self.last_force = lam / model.opt.timestep
+        qvel = data.qvel
+        lam = (self.speed - Jr @ qvel) / a
+        mj *= lam
+        qvel += mj
+        self.last_force = float(lam) / model.opt.timestep
         return True
+
+    def _kick_buffers(self, model: mujoco.MjModel) -> tuple:
+        """Scratch of :meth:`kick` for this model: the drive body, the track's compiled frame
+        entry point (None: the LocalTrackFrame path), J_B (3, nv), the row J and M⁻¹Jᵀ (1, nv),
+        the one point's local frame."""
+        nv = model.nv
+        alignment = getattr(self.vehicle.track, "alignment", None)
+        frames = alignment if hasattr(alignment, "frames_into") else None
+        return (model, int(self.spec.body_id), frames, np.zeros((3, nv)), np.zeros((1, nv)),
+                np.zeros((1, nv)), np.zeros(1), np.zeros(1), np.zeros((1, 3)),
+                np.zeros((1, 3, 3)), np.zeros(1), np.zeros(1), np.zeros(1))
 
     def fused(self) -> bool:
         """Whether :meth:`kick` can run inside the step (forward mode: only qvel is set; the
