@@ -616,10 +616,25 @@ class WheelRailSolver:
             self._derail_off_rail(d, packed[:, gk.O_VALID] != 0.0)
         if g["any_wf"]:
             self._tread_contact_packed(packed, cw, cg, x_loc, RG_loc)
-        cp = self.geometry.unpack_contact(packed, cw, cg)
+        cp = self._unpacked(packed, cw, cg, out is bufs[1])
         self.warm = cp  # its candidate_w (the search's) is the next warm start
         self._packed_now = (cp, packed)
         return cp, R, origin, x_loc, RG_loc
+
+    def _unpacked(self, packed, cw, cg, second: bool) -> Any:
+        """geometry.unpack_contact of one of the two search buffers: its views are made once per
+        buffer; the two fields unpack_contact copies (n_candidates, valid) are refreshed."""
+        g = self._geo
+        key = "cp1" if second else "cp0"
+        cp = g.get(key)
+        if cp is None or cp.candidate_w is not cw:
+            cp = g[key] = self.geometry.unpack_contact(packed, cw, cg)
+            return cp
+        gk = g["gk"]
+        # ContactPoint is frozen for its users; these two are this buffer's own derived copies
+        object.__setattr__(cp, "n_candidates", packed[:, gk.O_NCAND].astype(np.intp))
+        object.__setattr__(cp, "valid", packed[:, gk.O_VALID] != 0.0)
+        return cp
 
     def _derail_off_rail(self, d: mujoco.MjData, valid: np.ndarray) -> None:
         v = self.vehicle
@@ -1361,7 +1376,8 @@ class WheelRailSolver:
         """Derailment: a released wheel lifted beyond LIFT_DERAIL_GAP, or a contact point past
         the flange tip (flange climb, §1.4.3)."""
         tip = self.flange_tip_w
-        side = np.asarray(self.vehicle.side_sign)
+        g = self._geo
+        side = g["side"] if isinstance(g, dict) else np.asarray(self.vehicle.side_sign)
         # the flange is at s < 0, i.e. w·side < 0; past the tip: w·side < tip·side
         climbed = np.isfinite(tip) & (w * side < tip * side)
         for i in np.flatnonzero(climbed) if climbed.any() else ():
