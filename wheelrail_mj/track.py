@@ -43,6 +43,11 @@ GAUSS_NODES = 8  # Gauss–Legendre nodes per sub-interval: error ~ (Δθ)^16, r
 NEWTON_ITERS = 12  # upper bound; the projection converges quadratically in 2–4 iterations
 NEWTON_TOL = 1e-12  # [m] step below which the projection is converged
 NEWTON_MAX_STEP = 2.0  # [m] damping of the first Newton steps from a coarse start
+# [m] warm-started projection (Alignment.frames_into): a Newton step below this is taken without
+# re-evaluating the centreline integral at the new iterate; it lands within |f''/2f'| step²
+# (|f''| ≲ 2|κ| + |κ'||y| < 0.1 /m on any layout here: < 5e-14 m, a few ulp of s ~ 100 m) of
+# the root, inside NEWTON_TOL, and C moves by the midpoint rule (error ~ κ² step³ / 24, 1e-21 m)
+NEWTON_ONE_STEP = 1e-6
 SEARCH_MARGIN = 200.0  # [m] cold-start search table: continuation before s = 0
 SEARCH_MARGIN_END = 2000.0  # [m] and beyond the end (an open-ended last segment runs on)
 RAIL_CENTRE_OFFSET = 0.065  # [m] rail-centreline distance minus gauge (EN 13803: 1500 − 1435 mm)
@@ -524,7 +529,7 @@ class Alignment:
         _local_frame_kernel(np.ascontiguousarray(px), np.ascontiguousarray(py), s, cold,
                             *self._tables(), self._search_s,
                             np.ascontiguousarray(self._search_xy), NEWTON_ITERS, NEWTON_TOL,
-                            NEWTON_MAX_STEP, origin, R, kap, roll, th)
+                            NEWTON_MAX_STEP, 0.0, origin, R, kap, roll, th)
         return LocalTrackFrame(origin=origin, R=R, s=s, curvature=kap,
                                cant=-np.sign(kap) * roll, roll=roll, heading=th)
 
@@ -549,7 +554,7 @@ class Alignment:
             return False
         _local_frame_kernel(px, py, s, False, *self._tables(), self._search_s,
                             self._search_xy_c, NEWTON_ITERS, NEWTON_TOL, NEWTON_MAX_STEP,
-                            origin, R, curvature, roll, heading)
+                            NEWTON_ONE_STEP, origin, R, curvature, roll, heading)
         return True
 
     @property
@@ -836,10 +841,11 @@ def _centre_scalar(s, s0, k0, dk, r0, dr, th0, ks, kxy, kseg, glx, glw, nseg, la
 
 @_jit
 def _local_frame_kernel(px, py, s, cold, s0, k0, dk, r0, dr, th0, ks, kxy, kseg, glx, glw,
-                        nseg, last, search_s, search_xy, iters, tol, max_step,
+                        nseg, last, search_s, search_xy, iters, tol, max_step, one_step,
                         origin, R, kap_out, roll_out, th_out):
     """Newton projection of each point on the centreline (see Alignment.local_frame), then
-    {IC}; writes s (in place), origin, R, curvature, roll, heading."""
+    {IC}; writes s (in place), origin, R, curvature, roll, heading. ``one_step`` > 0: a step
+    below it is the last (NEWTON_ONE_STEP; 0: iterate until the step is below tol)."""
     n = px.shape[0]
     for i in range(n):
         si = s[i]
@@ -871,6 +877,19 @@ def _local_frame_kernel(px, py, s, cold, s0, k0, dk, r0, dr, th0, ks, kxy, kseg,
                 step = max_step
             elif step < -max_step:
                 step = -max_step
+            if abs(step) < one_step:
+                # the next iterate is within ~|f''/2f'| step² of the root (NEWTON_ONE_STEP):
+                # take it, C moved along the centreline by the midpoint rule, θ κ φ exact there
+                sm = si - 0.5 * step
+                thm, _, _ = _hcr_scalar(sm, _seg_index_scalar(sm, s0, nseg), s0, k0, dk, r0,
+                                        dr, th0)
+                x = x - step * np.cos(thm)
+                y = y - step * np.sin(thm)
+                si = si - step
+                th, kap, roll = _hcr_scalar(si, _seg_index_scalar(si, s0, nseg), s0, k0, dk,
+                                            r0, dr, th0)
+                converged = True
+                break
             si = si - step
         if not converged:
             x, y, th, kap, roll = _centre_scalar(si, s0, k0, dk, r0, dr, th0, ks, kxy, kseg,
