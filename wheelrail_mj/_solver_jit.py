@@ -13,6 +13,13 @@ arithmetic in three compiled calls:
   implicit creep forces, and its solution: the equations of ``WheelRailSolver._solve_system``;
 - :func:`apply_kernel`: the forces at Q as ``xfrc_applied`` (force at the centre of mass and
   the moment ``(Q − c) × F``), accumulated per body.
+- the per-step glue on the contact kernels' packed rows (issue 7, second round):
+  :func:`local_coords_kernel` (G and RG in {IC}), :func:`tread_select_kernel` (the tread
+  contact of a wheel with a fixed flange point), :func:`prepare_rows_kernel` (world contact
+  frames, the 6n rows, their products with qvel along the dof chains, the mechanics inputs),
+  :func:`creep_outputs_kernel`, :func:`flange_kernel` (§1.4.3 flange force and its
+  ``xfrc_applied``) and :func:`apply_contact_kernel` (the solution's forces as ``xfrc_applied``),
+  each replacing ~10 small numpy calls of 1–3 µs each.
 
 numba is optional: without it :data:`AVAILABLE` is False and the solver runs its numpy path.
 Compilation is cached on disk (``cache=True``): only the very first run on an install compiles.
@@ -217,8 +224,9 @@ def apply_kernel(xfrc, carrier, wheel, rc, rw, fN, ft, mz):
 # Per-step glue of the fast path: the frame transforms, the tread/flange selection and the
 # flange force, each one compiled call on the packed arrays of the contact kernels (column
 # layout: wheelrail_mj.kernels.geometry_kernel O_*), instead of ~10 small numpy calls each.
-# Packed columns used here (geometry_kernel): Q 2..4, P 5..7, gap 8, T 9..17, R 18..26, tan α 27.
-_O_W, _O_Q, _O_P, _O_GAP, _O_T, _O_R, _O_TANA = 0, 2, 5, 8, 9, 18, 27
+# Packed columns used here (geometry_kernel): Q 2..4, P 5..7, gap 8, T 9..17, R 18..26, tan α 27,
+# curvatures 30..32 (wheel rolling, wheel lateral, rail lateral).
+_O_W, _O_Q, _O_P, _O_GAP, _O_T, _O_R, _O_TANA, _O_CURV = 0, 2, 5, 8, 9, 18, 27, 30
 
 
 @_jit
@@ -464,12 +472,14 @@ def _chain_dot(rows, r, b, body_dofnum, body_parentid, body_dofadr, dof_parentid
 def prepare_rows_kernel(packed, R, origin, x_site, frame_R, cdof, subtree_com, body_rootid,
                         body_dofadr, body_dofnum, body_parentid, dof_parentid, row_body, row_rot,
                         qvel, qv, Qw, Pw, Tw, Rw, cos_a, pt, dr, rows, vel, vel_mid, v_mat,
-                        omega):
+                        omega, curv):
     """WheelRailSolver._prepare_fast's arithmetic in one call: :func:`world_rows_kernel`, the
     6n rows by :func:`point_rows_kernel` (into the zero-off-chain buffer ``rows``), their
     products with qvel and with the extrapolated velocity qv for the first 5n rows (``vel``,
     ``vel_mid`` (5n,), along each row's dof chain: O(chain), not O(nv)) and the mechanics
-    kernel's inputs from ``vel_mid`` (:func:`creep_inputs_kernel`)."""
+    kernel's inputs from ``vel_mid`` (:func:`creep_inputs_kernel`) and the contact's three
+    curvatures (wheel rolling, wheel lateral, rail lateral: packed columns 30..32) as the
+    contiguous rows of ``curv`` (3, n)."""
     n = packed.shape[0]
     world_rows_kernel(packed, R, origin, x_site, frame_R, Qw, Pw, Tw, Rw, cos_a, pt, dr)
     point_rows_kernel(cdof, subtree_com, body_rootid, body_dofadr, body_dofnum, body_parentid,
@@ -487,6 +497,7 @@ def prepare_rows_kernel(packed, R, origin, x_site, frame_R, cdof, subtree_com, b
         for c in range(3):
             v_mat[i, c] = a0 * Tw[i, 0, c] + a1 * Tw[i, 1, c]
             omega[i, c] = a2 * Tw[i, 2, c]
+            curv[c, i] = packed[i, _O_CURV + c]
 
 
 @_jit

@@ -944,13 +944,14 @@ class WheelRailSolver:
         vel_mid = np.empty(5 * n)
         v_mat = np.empty((n, 3))
         omega = np.empty((n, 3))
+        curv = np.empty((3, n))
         rootid, dofadr, dofnum, parentid, dofpar = self._tree
         # x_site: the wheel centres G gathered by _geometry_fast this step
         _jit.prepare_rows_kernel(packed, R, origin, g["x_site"], self._frame_R, d.cdof,
                                  d.subtree_com, rootid, dofadr, dofnum, parentid, dofpar,
                                  self._row_body, self._row_rot, qvel, qv, Qw, Pw, Tw, Rw, cos_a,
                                  self._row_pt, self._row_dir, self._rows, vel, vel_mid, v_mat,
-                                 omega)
+                                 omega, curv)
         nw = Rw[:, 2]
         rows = self._rows
         Jn = rows[:n]
@@ -975,7 +976,7 @@ class WheelRailSolver:
         )
         vc = vel_mid[n: 4 * n].reshape(n, 3)
         return self._creep_terms(out, vc[:, :2], vc[:, 2], vel_mid[4 * n:],
-                                 world=(v_mat, omega))
+                                 world=(v_mat, omega, curv))
 
     def _prepare_fast_numpy(self, m, d, cp, R, origin, x_loc, RG_loc):
         """:meth:`_prepare_fast` where the packed geometry path does not apply (a custom
@@ -1072,13 +1073,14 @@ class WheelRailSolver:
             v_mat = np.empty((n, 3))
             omega = np.empty((n, 3))
             _jit.creep_inputs_kernel(vQ, omega3, Tw, v_mat, omega)
-        else:  # (v_Q without its normal part, ω's T3 part) (n, 3) world, already computed
-            v_mat, omega = world
-        mo = self._plan(v_mat, omega, Tw, np.ascontiguousarray(vG, dtype=float), N_h,
-                        np.ascontiguousarray(cp.curvature_wheel_rolling, dtype=float),
-                        np.ascontiguousarray(cp.curvature_wheel_lateral, dtype=float),
-                        np.ascontiguousarray(cp.curvature_rail_lateral, dtype=float),
-                        self._plan_mu, self._mech_out)
+            kwr = np.ascontiguousarray(cp.curvature_wheel_rolling, dtype=float)
+            kwl = np.ascontiguousarray(cp.curvature_wheel_lateral, dtype=float)
+            krl = np.ascontiguousarray(cp.curvature_rail_lateral, dtype=float)
+        else:  # (v_Q without its normal part, ω's T3 part) (n, 3) world and the curvatures
+            v_mat, omega, curv = world
+            kwr, kwl, krl = curv
+        mo = self._plan(v_mat, omega, Tw, np.ascontiguousarray(vG, dtype=float), N_h, kwr, kwl,
+                        krl, self._plan_mu, self._mech_out)
         C = np.empty((n, 3, 3))
         kal = np.empty((n, 4))
         xi = np.empty((n, 3))
