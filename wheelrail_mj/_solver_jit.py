@@ -453,43 +453,68 @@ def creep_outputs_kernel(mo, C, kal, xi, speed, eps, a, b):
         C[i, 2, 2] = mo[i, 17]
 
 
-@_jit
-def _chain_dot(rows, r, b, body_dofnum, body_parentid, body_dofadr, dof_parentid, x):
-    """rows[r] · x over the dof chain of body b (the rows are zero elsewhere)."""
-    while b > 0 and body_dofnum[b] == 0:
-        b = body_parentid[b]
-    if b <= 0:
-        return 0.0
-    acc = 0.0
-    j = body_dofadr[b] + body_dofnum[b] - 1
-    while j >= 0:
-        acc += rows[r, j] * x[j]
-        j = dof_parentid[j]
-    return acc
+def row_chains(row_body, body_dofadr, body_dofnum, body_parentid, dof_parentid):
+    """The dof chain of each row's body (a welded body: its parent's), in ascending dof order,
+    as CSR arrays ``(chain_ptr (m+1,), chain_dof)`` (int64): the columns where a row of
+    :func:`point_rows_kernel` can be nonzero. Built once per solver (model constants)."""
+    ptr = [0]
+    dofs: list[int] = []
+    for b in np.asarray(row_body, dtype=np.int64):
+        b = int(b)
+        while b > 0 and body_dofnum[b] == 0:
+            b = int(body_parentid[b])
+        chain = []
+        if b > 0:
+            j = int(body_dofadr[b] + body_dofnum[b] - 1)
+            while j >= 0:
+                chain.append(j)
+                j = int(dof_parentid[j])
+        dofs.extend(sorted(chain))
+        ptr.append(len(dofs))
+    return np.asarray(ptr, dtype=np.int64), np.asarray(dofs, dtype=np.int64)
 
 
 @_jit
 def prepare_rows_kernel(packed, R, origin, x_site, frame_R, cdof, subtree_com, body_rootid,
-                        body_dofadr, body_dofnum, body_parentid, dof_parentid, row_body, row_rot,
-                        qvel, qv, Qw, Pw, Tw, Rw, cos_a, pt, dr, rows, vel, vel_mid, v_mat,
-                        omega, curv):
+                        row_body, row_rot, qvel, qv, Qw, Pw, Tw, Rw, cos_a, pt, dr, rows, vel,
+                        vel_mid, v_mat, omega, curv, chain_ptr, chain_dof):
     """WheelRailSolver._prepare_fast's arithmetic in one call: :func:`world_rows_kernel`, the
-    6n rows by :func:`point_rows_kernel` (into the zero-off-chain buffer ``rows``), their
+    6n rows of :func:`point_rows_kernel` (into the zero-off-chain buffer ``rows``), their
     products with qvel and with the extrapolated velocity qv for the first 5n rows (``vel``,
-    ``vel_mid`` (5n,), along each row's dof chain: O(chain), not O(nv)) and the mechanics
+    ``vel_mid`` (5n,), over each row's dof chain ``chain_dof[chain_ptr[r]:chain_ptr[r + 1]]``
+    (:func:`row_chains`): O(chain), not O(nv)) and the mechanics
     kernel's inputs from ``vel_mid`` (:func:`creep_inputs_kernel`) and the contact's three
     curvatures (wheel rolling, wheel lateral, rail lateral: packed columns 30..32) as the
     contiguous rows of ``curv`` (3, n)."""
     n = packed.shape[0]
     world_rows_kernel(packed, R, origin, x_site, frame_R, Qw, Pw, Tw, Rw, cos_a, pt, dr)
-    point_rows_kernel(cdof, subtree_com, body_rootid, body_dofadr, body_dofnum, body_parentid,
-                      dof_parentid, row_body, pt, dr, row_rot, rows, False)
+    # point_rows_kernel's rows (the same arithmetic per entry) over the precomputed chains
+    for r in range(row_body.shape[0]):
+        root = body_rootid[row_body[r]]
+        ox = pt[r, 0] - subtree_com[root, 0]
+        oy = pt[r, 1] - subtree_com[root, 1]
+        oz = pt[r, 2] - subtree_com[root, 2]
+        dx, dy, dz = dr[r, 0], dr[r, 1], dr[r, 2]
+        rot = row_rot[r]
+        for k in range(chain_ptr[r], chain_ptr[r + 1]):
+            j = chain_dof[k]
+            wx, wy, wz = cdof[j, 0], cdof[j, 1], cdof[j, 2]
+            if rot:
+                rows[r, j] = dx * wx + dy * wy + dz * wz
+            else:
+                vx = cdof[j, 3] + wy * oz - wz * oy
+                vy = cdof[j, 4] + wz * ox - wx * oz
+                vz = cdof[j, 5] + wx * oy - wy * ox
+                rows[r, j] = dx * vx + dy * vy + dz * vz
     for r in range(5 * n):
-        b = row_body[r]
-        vel[r] = _chain_dot(rows, r, b, body_dofnum, body_parentid, body_dofadr, dof_parentid,
-                            qvel)
-        vel_mid[r] = _chain_dot(rows, r, b, body_dofnum, body_parentid, body_dofadr,
-                                dof_parentid, qv)
+        a = 0.0
+        c = 0.0
+        for k in range(chain_ptr[r], chain_ptr[r + 1]):
+            j = chain_dof[k]
+            a += rows[r, j] * qvel[j]
+            c += rows[r, j] * qv[j]
+        vel[r] = a
+        vel_mid[r] = c
     for i in range(n):
         a0 = vel_mid[n + 3 * i]
         a1 = vel_mid[n + 3 * i + 1]

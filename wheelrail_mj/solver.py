@@ -848,6 +848,9 @@ class WheelRailSolver:
                          np.asarray(m.dof_treeid, dtype=np.int64), int(m.ntree))
         self.carrier_body = self.carrier_body.astype(np.int64)
         self.wheel_body = self.wheel_body.astype(np.int64)
+        # each row's dof chain (CSR) for the products rows · qvel of prepare_rows_kernel
+        self._row_chains = _jit.row_chains(self._row_body, self._tree[1], self._tree[2],
+                                           self._tree[3], self._tree[4])
 
     def _mechanics_plan(self):
         """Helper G's fused mechanics kernel for the fast path, or None where it does not apply
@@ -945,13 +948,12 @@ class WheelRailSolver:
         v_mat = np.empty((n, 3))
         omega = np.empty((n, 3))
         curv = np.empty((3, n))
-        rootid, dofadr, dofnum, parentid, dofpar = self._tree
         # x_site: the wheel centres G gathered by _geometry_fast this step
         _jit.prepare_rows_kernel(packed, R, origin, g["x_site"], self._frame_R, d.cdof,
-                                 d.subtree_com, rootid, dofadr, dofnum, parentid, dofpar,
-                                 self._row_body, self._row_rot, qvel, qv, Qw, Pw, Tw, Rw, cos_a,
-                                 self._row_pt, self._row_dir, self._rows, vel, vel_mid, v_mat,
-                                 omega, curv)
+                                 d.subtree_com, self._tree[0], self._row_body, self._row_rot,
+                                 qvel, qv, Qw, Pw, Tw, Rw, cos_a, self._row_pt, self._row_dir,
+                                 self._rows, vel, vel_mid, v_mat, omega, curv,
+                                 *self._row_chains)
         nw = Rw[:, 2]
         rows = self._rows
         Jn = rows[:n]
