@@ -535,6 +535,8 @@ class WheelRailSolver:
         return g is not False
 
     def _geo_setup(self) -> Any:
+        """The packed path's buffers and constants (a dict), or False where it does not apply
+        (a geometry object without the packed entry points, or the numpy backend)."""
         geo = self.geometry
         if not (hasattr(geo, "solve_contact_packed") and hasattr(geo, "_kernel_data")
                 and getattr(geo, "resolve_backend", lambda _b: "")(None) == "numba"):
@@ -596,8 +598,9 @@ class WheelRailSolver:
             if fr_ok:
                 self._s_prev = self.s_hint
                 self.s_hint = s
-            else:
+            else:  # cold start, or a track without the compiled entry point
                 fr = self.vehicle.track.local_frame(x_site, self.s_hint, fast=True)
+                self._s_prev = None
                 self.s_hint = np.asarray(fr.s)
                 R = np.asarray(fr.R)
                 origin = np.asarray(fr.origin)
