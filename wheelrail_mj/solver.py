@@ -559,6 +559,8 @@ class WheelRailSolver:
             w_sel=np.zeros(n), bad=np.zeros(n, dtype=np.bool_),
             w_fl=np.ascontiguousarray(np.where(np.isfinite(wf), wf, 0.0)),
             frames=alignment if hasattr(alignment, "frames_into") else None,
+            # no cant ramp anywhere: the frame-rate rows are zero, the roll is not evaluated
+            const_roll=bool(getattr(alignment, "constant_roll", False)),
             eye=np.broadcast_to(np.eye(3), (n, 3, 3)),
             kap=np.zeros(n), roll=np.zeros(n), th=np.zeros(n), x_site=np.zeros((n, 3)),
             s2=np.zeros(2 * n), roll2=np.zeros(2 * n),
@@ -962,7 +964,7 @@ class WheelRailSolver:
         Jn = rows[:n]
         Jc = rows[n: 4 * n].reshape(n, 3, -1)
         Jn_rate = Jn
-        if not self._straight:
+        if not (self._straight or g["const_roll"]):
             s2, roll2 = g["s2"], g["roll2"]
             s = self.s_hint
             np.add(s, FRAME_RATE_DS, out=s2[:n])

@@ -575,6 +575,12 @@ class Alignment:
         _centre_kernel(s, *self._tables(), pos, heading, curvature, roll)
         return True
 
+    @property
+    def constant_roll(self) -> bool:
+        """Whether the cross-section roll is the same everywhere (no cant ramp): then dφ/ds = 0
+        exactly and the frame-rate term of the gap rows vanishes (solver, §1.2.2)."""
+        return bool(np.all(self._seg_dr == 0.0) and np.ptp(self._seg_r0) == 0.0)
+
     def roll_into(self, s: np.ndarray, out: np.ndarray) -> bool:
         """:meth:`roll_at` of C-contiguous ``s`` (m,) into ``out`` (m,) (compiled); False (nothing
         written) without numba."""
