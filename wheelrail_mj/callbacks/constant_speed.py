@@ -169,7 +169,7 @@ class ConstantSpeedDrive:
         buf = self.__dict__.get("_buf")
         if buf is None or buf[0] is not model:
             buf = self._buf = self._kick_buffers(model)
-        _, bid, frames, jacp, J, minv_jt, px, py, origin, R, kap, roll, th = buf
+        _, bid, frames, jacp, J, minv_jt, px, py, origin, R, kap, roll, th, jit_kernels = buf
         p = data.xpos[bid]
         s = None
         if self._s_hint is not None and frames is not None:
@@ -192,30 +192,40 @@ class ConstantSpeedDrive:
             self._s_hint = fr.s
             t = fr.R[0, 0]
         mujoco.mj_jacBody(model, data, jacp, None, bid)
-        Jr = J[0]
-        np.dot(t, jacp, out=Jr)
-        mujoco.mj_solveM(model, data, minv_jt, J)
-        mj = minv_jt[0]
-        a = Jr @ mj
-        if a <= 0.0:
-            return False
-        qvel = data.qvel
-        lam = (self.speed - Jr @ qvel) / a
-        mj *= lam
-        qvel += mj
+        if jit_kernels is not None:  # the same arithmetic, two compiled calls
+            jit_kernels.drive_kick_kernel(jacp, R if s is not None else fr.R, J)
+            mujoco.mj_solveM(model, data, minv_jt, J)
+            lam = jit_kernels.drive_apply_kernel(J, minv_jt, data.qvel, float(self.speed))
+            if not math.isfinite(lam):
+                return False
+        else:
+            Jr = J[0]
+            np.dot(t, jacp, out=Jr)
+            mujoco.mj_solveM(model, data, minv_jt, J)
+            mj = minv_jt[0]
+            a = Jr @ mj
+            if a <= 0.0:
+                return False
+            qvel = data.qvel
+            lam = (self.speed - Jr @ qvel) / a
+            mj *= lam
+            qvel += mj
         self.last_force = float(lam) / model.opt.timestep
         return True
 
     def _kick_buffers(self, model: mujoco.MjModel) -> tuple:
         """Scratch of :meth:`kick` for this model: the drive body, the track's compiled frame
         entry point (None: the LocalTrackFrame path), J_B (3, nv), the row J and M⁻¹Jᵀ (1, nv),
-        the one point's local frame."""
+        the one point's local frame, the compiled kick kernels (None without numba)."""
         nv = model.nv
         alignment = getattr(self.vehicle.track, "alignment", None)
         frames = alignment if hasattr(alignment, "frames_into") else None
+        from wheelrail_mj import _solver_jit
+
         return (model, int(self.spec.body_id), frames, np.zeros((3, nv)), np.zeros((1, nv)),
                 np.zeros((1, nv)), np.zeros(1), np.zeros(1), np.zeros((1, 3)),
-                np.zeros((1, 3, 3)), np.zeros(1), np.zeros(1), np.zeros(1))
+                np.zeros((1, 3, 3)), np.zeros(1), np.zeros(1), np.zeros(1),
+                _solver_jit if _solver_jit.AVAILABLE else None)
 
     def fused(self) -> bool:
         """Whether :meth:`kick` can run inside the step (forward mode: only qvel is set; the
