@@ -584,3 +584,19 @@ def drive_apply_kernel(J, minv_jt, qvel, speed):
     for j in range(J.shape[1]):
         qvel[j] += minv_jt[0, j] * lam
     return lam
+
+
+@_jit
+def derail_flags_kernel(w, gap, side, tip, engaged, lift_gap, climbed, lifted):
+    """WheelRailSolver._check_derail's tests: ``climbed`` = contact past the flange tip
+    (``w·side < tip·side``, tip known), ``lifted`` = released wheel with gap > lift_gap;
+    returns how many wheels have either."""
+    count = 0
+    for i in range(w.shape[0]):
+        c = np.isfinite(tip[i]) and w[i] * side[i] < tip[i] * side[i]
+        lf = (not engaged[i]) and gap[i] > lift_gap
+        climbed[i] = c
+        lifted[i] = lf
+        if c or lf:
+            count += 1
+    return count

@@ -557,6 +557,7 @@ class WheelRailSolver:
             side=side, has_wf=np.isfinite(wf), any_wf=bool(np.isfinite(wf).any()),
             bound=np.ascontiguousarray(FLANGE_ZONE_FRACTION * wf * side),
             w_sel=np.zeros(n), bad=np.zeros(n, dtype=np.bool_),
+            climbed=np.zeros(n, dtype=np.bool_), lifted=np.zeros(n, dtype=np.bool_),
             w_fl=np.ascontiguousarray(np.where(np.isfinite(wf), wf, 0.0)),
             frames=alignment if hasattr(alignment, "frames_into") else None,
             # no cant ramp anywhere: the frame-rate rows are zero, the roll is not evaluated
@@ -617,7 +618,7 @@ class WheelRailSolver:
         packed, cw, cg = self.geometry.solve_contact_packed(
             self.surfaces, x_loc, RG_loc, None if warm is None else warm.candidate_w, out=out)
         gk = g["gk"]
-        if not (packed[:, gk.O_VALID] != 0.0).all():
+        if not packed[:, gk.O_VALID].all():  # 1.0 / 0.0
             self._derail_off_rail(d, packed[:, gk.O_VALID] != 0.0)
         if g["any_wf"]:
             self._tread_contact_packed(packed, cw, cg, x_loc, RG_loc)
@@ -1386,6 +1387,10 @@ class WheelRailSolver:
         the flange tip (flange climb, §1.4.3)."""
         tip = self.flange_tip_w
         g = self._geo
+        if isinstance(g, dict):  # fast path: one compiled test, nothing more when all is well
+            if not _jit.derail_flags_kernel(w, gap, g["side"], tip, self.engaged,
+                                            LIFT_DERAIL_GAP, g["climbed"], g["lifted"]):
+                return
         side = g["side"] if isinstance(g, dict) else np.asarray(self.vehicle.side_sign)
         # the flange is at s < 0, i.e. w·side < 0; past the tip: w·side < tip·side
         climbed = np.isfinite(tip) & (w * side < tip * side)
