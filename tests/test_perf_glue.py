@@ -64,3 +64,36 @@ def test_centre_and_roll_into_match_centreline(track) -> None:
     out = np.empty(m)
     assert track.alignment.roll_into(s, out)
     np.testing.assert_allclose(out, r_ref, rtol=0, atol=1e-16)
+
+
+def test_derailment_checks_fast_and_reference_agree() -> None:
+    """The fast path's compiled derailment test raises the same events as the reference numpy
+    test: a contact past the flange tip (flange climb, §1.4.3) and a released wheel lifted beyond
+    LIFT_DERAIL_GAP."""
+    from pathlib import Path
+
+    from wheelrail_mj.simulation import Simulation
+    from wheelrail_mj.solver import LIFT_DERAIL_GAP
+
+    path = Path(__file__).resolve().parents[1] / "models" / "wheelset" / "wheelset_suspended.xml"
+    events = {}
+    for fast in (True, False):
+        sim = Simulation(path, dt=1e-3)
+        sim.step()  # sets up the fast path's buffers
+        s = sim.solver
+        s.set_fast(fast)
+        tip = s.flange_tip_w
+        assert np.isfinite(tip).all()  # S1002: the flange tip is known
+        w = 0.5 * tip  # on the flange, below the tip: no climb
+        gap = np.zeros(s.n)
+        s._check_derail(sim.data, gap, w)
+        assert not s.stop_requested and not s.events
+        w = tip.copy()
+        w[0] = 1.01 * tip[0]  # past the tip on wheel 0 (|w| beyond |tip|, same side)
+        s.engaged = np.array([True] + [False] * (s.n - 1))
+        gap[1:] = 2.0 * LIFT_DERAIL_GAP  # the released wheels far above their rail
+        s._check_derail(sim.data, gap, w)
+        assert s.stop_requested
+        events[fast] = [(e.wheel, e.kind) for e in s.events]
+    assert events[True] == events[False]
+    assert (0, "flange-climb") in events[True] and (1, "derail-lift") in events[True]

@@ -1387,7 +1387,7 @@ class WheelRailSolver:
         the flange tip (flange climb, §1.4.3)."""
         tip = self.flange_tip_w
         g = self._geo
-        if isinstance(g, dict):  # fast path: one compiled test, nothing more when all is well
+        if self._fast and isinstance(g, dict):  # one compiled test, nothing more when all is well
             if not _jit.derail_flags_kernel(w, gap, g["side"], tip, self.engaged,
                                             LIFT_DERAIL_GAP, g["climbed"], g["lifted"]):
                 return
