@@ -156,16 +156,6 @@ def test_compare_writes_report_and_modes_agree(tmp_path):
 SCENE_SUSPENDED = REPO / "models" / "wheelset" / "scene_suspended.xml"
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason=(
-        "solver regression (docs/compare/README.md): the suspended S1002 wheelset at 32.7 m/s "
-        "(0.3 v_c) agrees between equality and contact to 1e-8 m until t = 0.4 s, then the two "
-        "part by up to ~60 µm (3 % of the 2 mm offset) after an event at |y| = 0.15 mm; bisected: "
-        "1.3e-4 at 7c7c398, 3.0e-2 from 6c87a23 (saturation secant at the extrapolated "
-        "mid-step velocity) on"
-    ),
-)
 def test_suspended_wheelset_modes_agree_below_critical_speed():
     """Suspended S1002 wheelset below its critical speed (0.3 v_c, v_c = 109 m/s from
     wheelrail_mj.analysis.stability.critical_speed), 2 mm offset, 1 s: issue 6's agreement of

@@ -69,14 +69,14 @@ def test_sparse_solve_matches_dense(model: str) -> None:
 
     def both(*a, **k):
         s.sparse_solve = True
-        lam1, F1 = fast(*a, **k)
+        lam1, F1, x1 = fast(*a, **k)
         mujoco.mj_fullM(sim.model, sim.data, s._Mbuf)  # the dense kernel's M
         s.sparse_solve = False
-        lam2, F2 = fast(*a, **k)
+        lam2, F2, x2 = fast(*a, **k)
         s.sparse_solve = True
         worst[0] = max(worst[0], np.abs(lam1 - lam2).max() / np.abs(lam2).max())
         worst[1] = max(worst[1], np.abs(F1 - F2).max() / max(np.abs(F2).max(), 1e-300))
-        return lam1, F1
+        return lam1, F1, x1
 
     s._solve_system_fast = both
     for _ in range(20):

@@ -22,7 +22,7 @@ G = 9.81  # the test models' gravity
 W = MASS * G
 P = 3000.0  # [N] to the right (−y): 0.3 W, well inside the flange's Nadal limit (tan 69° ≈ 2.6)
 C_DAMP = 2e4  # [N s/m] lateral damper: h c / m = 0.02 at 1 ms, explicit-stable, ζ ≈ 0.05 on
-# the flange's rail spring, so the motion is settled (|v| < 1e-9 m/s measured) within 1.5 s
+# the flange's rail spring, so the motion is settled (|v| ~ 1e-9 m/s measured) within 2.5 s
 RTOL = 1e-6
 # S1002 on the 'cylinder' profile: the seed's second contact at the fixed flange point
 # (docs/mjcf_annotations.md flange=, as on the Tramway 2000 wheels)
@@ -30,7 +30,7 @@ FLANGE_S = -0.0394
 SCENE = Path(__file__).resolve().parents[1] / "models" / "wheelset" / "scene_suspended.xml"
 
 
-def _push(profile: str, flange: float | None, duration: float = 1.5):
+def _push(profile: str, flange: float | None, duration: float = 2.5):
     v = wheelset_vehicle(profile=profile, dt=1e-3)
     if flange is not None:
         v.wheels = [WheelStub("L", "left", flange), WheelStub("R", "right", flange)]

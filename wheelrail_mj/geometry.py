@@ -32,6 +32,7 @@ no Python objects at all use :func:`solve_contact_packed` / :func:`unpack_contac
 
 from __future__ import annotations
 
+import dataclasses
 from dataclasses import dataclass
 
 import numpy as np
@@ -43,6 +44,10 @@ SCAN_POINTS = 192  # grid of the bracket scan: 0.68 mm on the 130 mm S1002 profi
 SCAN_MARGIN = 6  # grid cells added on each side of the window of the scan grid above the rail
 MAX_NEWTON_ITERATIONS = 60  # safeguarded Newton: bisection fallback bounds this (2^-50 of 1 mm)
 MAX_CANDIDATES = 6  # local gap minima kept per wheel (S1002/UIC60 shows at most 3)
+# Rescue of a missed minimum (rescue_contact): grid points over the wheel domain and golden-section
+# iterations (0.618^40 of two grid cells: ~1e-8 mm, far below the search tolerance's effect)
+RESCUE_POINTS = 256
+RESCUE_ITERATIONS = 40
 EDGE_GAP_TOL = 1e-12  # [m] a scan sample this much below the best root: the minimum is at an end
 BRACKET_WIDTH_TOL = 1e-14  # [m] a bracket this narrow has converged whatever |f| says
 DEFAULT_TOL = 1e-9  # on tan α, the seed's ε = 1e-8 … 1e-9 (§1.2.1 footnote 3)
@@ -517,7 +522,15 @@ def solve_contact(
     if resolve_backend(backend) == "numba":
         out, cw, cg = solve_contact_packed(
             S, x, RG, None if warm is None else warm.candidate_w, tol=tol)
-        return unpack_contact(out, cw, cg)
+        cp = unpack_contact(out, cw, cg)
+    else:
+        cp = _solve_contact_numpy(S, x, RG, warm, tol)
+    return cp
+
+
+def _solve_contact_numpy(S: ContactSurfaces, x: np.ndarray, RG: np.ndarray,
+                         warm: ContactPoint | None, tol: float) -> ContactPoint:
+    n = S.n
     W, f, h1, ok = _scan(S, x, RG)
     rising = (f[:, :-1] < 0.0) & (f[:, 1:] >= 0.0) & ok[:, :-1] & ok[:, 1:]
     kw, jb = np.nonzero(rising)
@@ -574,6 +587,92 @@ def solve_contact(
         candidate_gap=cand_g,
         valid=cp.valid & found & ~edge,
     )
+
+
+def rescue_contact(S: ContactSurfaces, x: np.ndarray, RG: np.ndarray, cp: ContactPoint,
+                   bad: np.ndarray, backend: str | None = None) -> ContactPoint:
+    """A second look at wheels the search reported without a valid minimum.
+
+    The scan brackets a minimum by a sign change of the slope mismatch between two grid
+    samples; where a minimum and a maximum of the gap lie within one grid cell (next to a
+    fold of the gap function, which is where S1002/UIC60 contact jumps onto the flange flank)
+    both sign changes cancel and the minimum is missed, and a grid sample lower than every
+    bracketed root then marks the wheel invalid ("closest approach at a domain end"). Here the
+    gap h1(w) (1.4, each w with ϑ from 1.9) is sampled on :data:`RESCUE_POINTS` points of the
+    wheel's domain, the lowest interior sample's two cells are searched by golden section for
+    the minimum of h1 (a stationary point of h1 is a root of 1.8 = 1.10), and the wheel is
+    valid again if that minimum is interior and on both profiles. Only for the wheels and steps
+    that need it (a contact search that finds its minimum costs nothing extra): the simulation
+    calls it before it declares a wheel off its rail (solver.py), :func:`solve_contact` itself
+    does not (its result stays the bracketed roots, reproducible to the bisection).
+    """
+    idx = np.flatnonzero(bad)
+    G = RESCUE_POINTS
+    t = np.linspace(0.0, 1.0, G)
+    lo, hi = S.w_lo, S.w_hi
+    w0 = np.asarray(cp.w, dtype=float)
+    H = np.full((idx.size, G), np.inf)
+    for j in range(G):  # one batched evaluation of every wheel per grid point
+        w = np.where(bad, lo + t[j] * (hi - lo), w0)
+        c = contact_at(S, x, RG, w, backend=backend)
+        ok = np.asarray(c.valid)[idx]
+        H[:, j] = np.where(ok, np.asarray(c.gap)[idx], np.inf)
+    jmin = np.argmin(H, axis=1)
+    usable = np.isfinite(H[np.arange(idx.size), jmin]) & (jmin > 0) & (jmin < G - 1)
+    if not usable.any():
+        return cp
+    step = (hi - lo)[idx] / (G - 1)
+    a = lo[idx] + (jmin - 1) * step
+    b = lo[idx] + (jmin + 1) * step
+    invphi = 0.5 * (np.sqrt(5.0) - 1.0)
+
+    def gap_at(wsub: np.ndarray) -> np.ndarray:
+        w = w0.copy()
+        w[idx] = wsub
+        c = contact_at(S, x, RG, w, backend=backend)
+        return np.where(np.asarray(c.valid)[idx], np.asarray(c.gap)[idx], np.inf)
+
+    c1 = b - invphi * (b - a)
+    c2 = a + invphi * (b - a)
+    g1, g2 = gap_at(c1), gap_at(c2)
+    for _ in range(RESCUE_ITERATIONS):
+        left = g1 < g2  # the minimum is in [a, c2]: drop (c2, b], else drop [a, c1)
+        b = np.where(left, c2, b)
+        a = np.where(left, a, c1)
+        c1n = np.where(left, b - invphi * (b - a), c2)
+        c2n = np.where(left, c1, a + invphi * (b - a))
+        gnew = gap_at(np.where(left, c1n, c2n))  # one new evaluation per wheel
+        g1, g2 = np.where(left, gnew, g2), np.where(left, g1, gnew)
+        c1, c2 = c1n, c2n
+    w_best = 0.5 * (a + b)
+    w = w0.copy()
+    w[idx] = np.where(usable, w_best, w0[idx])
+    fix = np.zeros_like(bad)
+    fix[idx] = usable
+    c = contact_at(S, x, RG, w, backend=backend)
+    fix &= np.asarray(c.valid)
+    if not fix.any():
+        return cp
+    out = {}
+    for fld in dataclasses.fields(cp):
+        v = getattr(cp, fld.name)
+        u = getattr(c, fld.name, None)
+        if fld.name in ("candidate_w", "candidate_gap", "n_candidates") or u is None:
+            continue
+        v = np.array(v)
+        v[fix] = np.asarray(u)[fix]
+        out[fld.name] = v
+    # the rescued minimum becomes candidate 0; the search's own roots follow it
+    cw = np.array(cp.candidate_w)
+    cg = np.array(cp.candidate_gap)
+    cw[fix, 1:] = cw[fix, :-1]
+    cg[fix, 1:] = cg[fix, :-1]
+    cw[fix, 0] = np.asarray(c.w)[fix]
+    cg[fix, 0] = np.asarray(c.gap)[fix]
+    out["candidate_w"] = cw
+    out["candidate_gap"] = cg
+    out["n_candidates"] = np.where(fix, np.asarray(cp.n_candidates) + 1, cp.n_candidates)
+    return dataclasses.replace(cp, **out)
 
 
 def _scan(

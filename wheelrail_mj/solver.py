@@ -45,7 +45,10 @@ This is the one file that holds the custom solver loop. One step of :class:`Whee
    ends with ``mj_Euler`` (the same trajectory to round-off, tests/test_perf_paths.py).
 6. **Record** λ as the normal force. λ < 0 on a wheel means it would need tension to stay on its
    rail: it is *lifting*. The run's policy decides: ``"stop"`` ends the run (event recorded) or
-   ``"release"`` drops that wheel's constraint (it re-engages when its gap closes).
+   ``"release"`` drops that wheel's constraint. With release the normal rows are unilateral,
+   solved as a small LCP each step (:meth:`WheelRailSolver._active_set`): drop the wheels
+   with λ < 0, re-solve until all λ ≥ 0; a released wheel that approaches its rail is a
+   candidate again and re-engages in the step its gap would close (it lands at g = 0).
 
 Creep in time. MuJoCo's semi-implicit Euler (``v⁺ = v + h a(q_n, v)``, ``q_{n+1} = q_n + h v⁺``)
 is a leapfrog: positions at whole steps, velocities at half steps (v = v_{n−1/2}, v⁺ =
@@ -100,13 +103,15 @@ elastic rail (stiffness and damping of the track); the force is explicit (the ra
 mode, sqrt(k/m) h ≈ 0.2 at 1 ms, is well inside explicit stability), its friction μ F_N
 opposite the material-point velocity. That is the model for treads that cannot guide (the
 cylindrical wheels of §1.4.3). On a profiled wheel without ``flange=`` the flange is part of the
-main contact: the contact search's global gap minimum moves onto the flange root and flank when
-the flange comes closest (S1002/UIC60 in a 1000 m curve: w = −28.6 mm, 17°), held at h1 = 0 by
-the equality like any tread point. A second gap minimum of the search is *not* a flange contact:
-it is never deeper than the main contact, so it penetrates only by the main contact's
-constraint error. (An earlier version applied the elastic-rail force there: on the hunting
-S1002 wheelset it pushed 90–140 N at every contact jump, where the two minima have equal gaps,
-from the equality's µm residual × 5e7 N/m, and 4 kN on a cant ramp in the contact mode.)
+contact search: its global gap minimum moves onto the flange root and flank when the flange
+comes closest (S1002/UIC60 in a 1000 m curve: w = −28.6 mm, 17°), held at h1 = 0 like any tread
+point. Where the search finds two minima within SECOND_CONTACT_WINDOW of the rail (tread or
+flange root and flank together: two-point contact, :mod:`wheelrail_mj.second_contact`) both are
+normal rows of the same unilateral solve, their identities kept by continuity; the second one
+carries the seed's dry friction. (A single held point per wheel flips between the two from step
+to step there, its normal force jumping with the contact angle; and an elastic-rail force at the
+second minimum, tried earlier, pushed 90–140 N at every contact jump of the hunting S1002
+wheelset from the equality's µm residual × 5e7 N/m.)
 
 Everything is batched over wheels; the only Python loop is one ``mj_jacBodyCom`` call per
 distinct body (a C call, ~1 µs).
@@ -123,9 +128,19 @@ import numpy as np
 
 from wheelrail_mj import _solver_jit as _jit
 from wheelrail_mj import _solver_sparse as _sp
+from wheelrail_mj import geometry as _geometry_mod
+from wheelrail_mj import second_contact as _sc
 
-# Velocity-level stabilisation gain β of h1 (1.4): 1 closes the gap of one step in one step.
-BAUMGARTE_BETA = 1.0
+# Velocity-level stabilisation gain β of h1 (1.4): the step's normal rows hold
+# J_n v⁺ = −β g / h. That is MuJoCo's reference acceleration J a = −b J v − k g integrated by
+# the step (J v⁺ = (1 − h b) J v − h k g) with b = 1/h, k = β/h²; in MuJoCo's solref terms
+# (b = 2/τ, k = 1/(τ ζ)²) β = 1/4 is τ = 2h, ζ = 1: the shortest critically damped time
+# constant MuJoCo allows, and exactly what the contact mode's solref = (2h, 1) gives its rows,
+# so both modes resolve a contact-point jump the same way. β = 1 (τ = 2h, ζ = 1/2) closes a
+# gap in one step but leaves the closing velocity g/h in the body: after a jump the wheel then
+# needs tension in the next step and bounces (suspended S1002 wheelset, 32.7 m/s: the modes
+# parted by 3 % of the lateral motion after one jump with β = 1, 1e-6 with β = 1/4).
+BAUMGARTE_BETA = 0.25
 # Forward speed below which creepages are regularised (m/s); the implicit creep then acts as a
 # stiff damper instead of dividing by a vanishing speed.
 SPEED_EPS = 0.05
@@ -136,6 +151,13 @@ CONTACT_SOLREF_STEPS = 2.0
 # A gap beyond this (m) on a released wheel while it flies is still 'in the air'; a wheel whose
 # gap exceeds LIFT_DERAIL_GAP has derailed (lifted off its rail by more than the flange needs).
 LIFT_DERAIL_GAP = 0.03
+# A released wheel is a candidate for its normal row when its gap, advanced one step at its
+# normal velocity, is within CANDIDATE_GAP_G g h² of the rail: 10 g bounds the normal
+# acceleration a step of a railway vehicle reaches short of an impact (the unilateral solve
+# then decides; a larger value only costs extra solves while a wheel flies).
+CANDIDATE_GAP_G = 10.0
+# Bound of the unilateral solve (WheelRailSolver._active_set): solves per candidate row.
+LCP_MAX_SOLVES_PER_ROW = 3
 # Arc-length step (m) of the central difference of the track roll (cant ramps, §1.2.2).
 FRAME_RATE_DS = 0.05
 # A main contact flange-side of this fraction of a fixed flange point's s (wheels with
@@ -326,6 +348,9 @@ class SolverOptions:
     on_lift: str = "stop"  # "stop" | "release"
     creep: bool = True
     flange: bool = True
+    # two-point contact: a wheel's second gap minimum within SECOND_CONTACT_WINDOW as a second
+    # unilateral normal row (wheelrail_mj/second_contact.py); False: one point per wheel
+    two_point: bool = True
     beta: float = BAUMGARTE_BETA
     # fast=True: the compiled kernels of wheelrail_mj._solver_jit (same equations, round-off
     # differences); fast=False: the straightforward numpy path, kept as the reference.
@@ -462,6 +487,10 @@ class WheelRailSolver:
         self.s_hint: np.ndarray | None = None
         self.normal_prev = np.full(n, np.nan)
         self.engaged = np.ones(n, dtype=bool)
+        self.in_contact = np.ones(n, dtype=bool)  # main or second contact active
+        self.second_prev = np.zeros(n)  # second contact's normal force of the last step [N]
+        self._pairs: _sc.ContactPairs | None = None
+        self._pairs_prev: _sc.ContactPairs | None = None
         self.events: list[LiftEvent] = []
         self.stop_requested = False
         self.last: StepContact | None = None
@@ -507,6 +536,10 @@ class WheelRailSolver:
         cp = self.geometry.solve_contact(self.surfaces, x_loc, RG_loc, warm=self.warm)
         valid = np.asarray(cp.valid)
         if not valid.all():
+            # a minimum the scan's grid missed (next to a fold of the gap): look again
+            cp = _geometry_mod.rescue_contact(self.surfaces, x_loc, RG_loc, cp, ~valid)
+            valid = np.asarray(cp.valid)
+        if not valid.all():
             bad = np.flatnonzero(~valid)
             for i in bad:
                 self.events.append(LiftEvent(d.time, int(i), v.names[i], "off-rail", np.nan))
@@ -516,7 +549,90 @@ class WheelRailSolver:
             )
         self.warm = cp
         cp = self._tread_contact(cp, x_loc, RG_loc)
+        cp = self._pair_contacts(cp, x_loc, RG_loc)
         return cp, R, origin, x_loc, RG_loc
+
+    def _pair_contacts(self, cp: Any, x_loc: np.ndarray, RG_loc: np.ndarray) -> Any:
+        """Two-point contact (:mod:`wheelrail_mj.second_contact`): pair the search's two
+        least-gap minima; where the least gap is the flange-side one, the main contact becomes
+        the tread-side one (re-evaluated with ``contact_at``)."""
+        self._pairs = None
+        if not self.options.two_point or self.frozen:
+            self._pairs_prev = None
+            return cp
+        eligible = ~np.isfinite(self.flange_w_fixed)
+        if not eligible.any():
+            return cp
+        pairs = _sc.pair_contacts(cp, eligible, self._pairs_prev)
+        if pairs.has_second.any():
+            has = pairs.has_second
+            fm = self.geometry.contact_at(self.surfaces, x_loc, RG_loc, pairs.main_w)
+            f2 = self.geometry.contact_at(self.surfaces, x_loc, RG_loc,
+                                          np.where(has, pairs.second_w, pairs.main_w))
+            pairs = _sc.keep_distinct_angles(pairs, np.asarray(fm.contact_angle),
+                                             np.asarray(f2.contact_angle), np.asarray(cp.w))
+            self._second_fp = f2
+        self._pairs_prev = pairs
+        if not pairs.has_second.any():
+            return cp
+        self._pairs = pairs
+        if pairs.swapped.any():
+            cp = _sc.replace_wheels(cp, fm, pairs.swapped)
+        return cp
+
+    def _second_rows(self, m: mujoco.MjModel, d: mujoco.MjData, pre: dict) -> dict | None:
+        """The second contacts of this step's pairs: points, normals, gaps and rows.
+
+        Returns None, or a dict of arrays over the m paired wheels: ``wheel`` (m,) index,
+        ``w``, ``Q`` (m,3) world, ``normal`` (m,3) world, ``gap`` (m,) normal distance [m]
+        (h1 cos α), ``J``, ``J_rate`` (m, nv) normal rows (1.14–1.15; ``J_rate`` with the local
+        track frame's roll rate, as the main rows), ``v_material`` (m,3) [m/s] the wheel's
+        material point velocity at Q."""
+        pairs = self._pairs
+        if pairs is None:
+            return None
+        has = pairs.has_second
+        idx = np.flatnonzero(has)
+        fp = self._second_fp  # evaluated by _pair_contacts at this step's pose
+        R, origin = pre["R"][idx], pre["origin"][idx]
+        Q_loc = np.asarray(fp.Q)[idx]
+        Q = origin[:, :] + np.einsum("nj,nji->ni", Q_loc, R)
+        normal = np.einsum("nj,nji->ni", np.asarray(fp.R)[idx, 2, :], R)
+        tan_a = np.asarray(fp.tan_alpha)[idx]
+        cos_a = 1.0 / np.sqrt(1.0 + tan_a * tan_a)
+        gap = np.asarray(fp.gap)[idx] * cos_a
+        m_ = idx.size
+        if getattr(self, "_sc_tree", None) is None:
+            mm = m
+            self._sc_tree = (np.asarray(mm.body_rootid, dtype=np.int64),
+                             np.asarray(mm.body_dofadr, dtype=np.int64),
+                             np.asarray(mm.body_dofnum, dtype=np.int64),
+                             np.asarray(mm.body_parentid, dtype=np.int64),
+                             np.asarray(mm.dof_parentid, dtype=np.int64))
+        carrier = np.asarray(self.carrier_body, dtype=np.int64)[idx]
+        wheel = np.asarray(self.wheel_body, dtype=np.int64)[idx]
+        x_site = np.asarray(d.site_xpos)[np.asarray(self.site_ids)[idx]]
+        body = np.concatenate([carrier, np.repeat(wheel, 3), carrier])
+        pts = np.concatenate([Q, np.repeat(Q, 3, axis=0), x_site])
+        dirs = np.concatenate([normal, np.tile(np.eye(3), (m_, 1)),
+                               np.asarray(self._frame_R)[idx, 0, :]])
+        rows = np.zeros((5 * m_, d.qvel.shape[0]))
+        _jit.point_rows_kernel(d.cdof, d.subtree_com, *self._sc_tree, body, pts, dirs,
+                               np.zeros(5 * m_, dtype=np.bool_), rows, True)
+        qvel = pre["qvel"]
+        J = rows[:m_]
+        J_rate = J
+        if not self._straight:
+            s = np.asarray(self.s_hint)[idx]
+            ds = FRAME_RATE_DS
+            roll = self.vehicle.track.alignment.roll_at(np.concatenate([s + ds, s - ds]))
+            droll = (roll[:m_] - roll[m_:]) / (2 * ds)
+            if np.any(droll):
+                dh_ds = -droll * (Q_loc[:, 1] + tan_a * Q_loc[:, 2])
+                J_rate = J + (dh_ds * cos_a)[:, None] * rows[4 * m_:]
+        v_mat = (rows[m_: 4 * m_] @ qvel).reshape(m_, 3)
+        return dict(wheel=idx, w=pairs.second_w[idx], Q=Q, normal=normal, gap=gap, J=J,
+                    J_rate=J_rate, v_material=v_mat, carrier=carrier, wheel_body=wheel)
 
     def _tread_contact(self, cp: Any, x_loc: np.ndarray, RG_loc: np.ndarray) -> Any:
         """On a wheel with a fixed flange point (``flange=``, §1.4.3) the normal contact is the
@@ -592,8 +708,16 @@ class WheelRailSolver:
             mujoco.mj_step2(m, d)
         if self.options.normal == "contact":
             # MuJoCo's normal forces with this step's creep forces present
-            sc.normal_force = self._contact_normal_forces(d, self._contact_first)
+            N_all = self._contact_normal_forces(d, self._contact_first)
+            sc.normal_force = N_all[: self.n]
             self.normal_prev = sc.normal_force.copy()
+            sec, inj2, ft2, flange = self._contact_second
+            lam2 = None
+            if sec is not None:
+                lam2 = np.zeros(sec["wheel"].size)
+                lam2[inj2] = N_all[self.n:]
+            sc.flange_force, sc.flange_normal_force, sc.flange_w = self._second_records(
+                sec, lam2, ft2, *flange)
         d.xfrc_applied[:] = user  # what the user put there stays theirs
         if not self.frozen:
             self._qvel_prev = qvel_start
@@ -963,17 +1087,27 @@ class WheelRailSolver:
         return v_mat, v_frz
 
     def _solve_system(self, pre: dict, a0, H, P, h: float, engaged: np.ndarray,
-                      qvel: np.ndarray, fixed_normal: np.ndarray | None = None):
-        """Solve for λ (engaged wheels) and F of all wheels. Returns (λ (n,), F (n,3))."""
+                      qvel: np.ndarray, fixed_normal: np.ndarray | None = None,
+                      extra: tuple | None = None):
+        """Solve for λ (engaged wheels) and F of all wheels.
+
+        ``extra``: more normal rows held at h1 = 0 (the second contacts of two-point pairs):
+        (J (m, nv), J_rate (m, nv), gap (m,) normal distance [m], body (m,) int) of the rows
+        taking part. Returns (λ (n,), F (n,3), λ_extra (m,)).
+        """
         if self._fast:
-            return self._solve_system_fast(pre, a0, H, P, h, engaged, qvel, fixed_normal)
+            return self._solve_system_fast(pre, a0, H, P, h, engaged, qvel, fixed_normal,
+                                           extra)
         n = self.n
         nv = qvel.shape[0]
         Jn, Jc = pre["Jn"], pre["Jc"]
         cont = engaged if fixed_normal is None else np.zeros(n, dtype=bool)
         idx_n = np.flatnonzero(cont)
-        Jall = np.concatenate([Jn[idx_n], Jc.reshape(3 * n, nv)], axis=0)  # (k, nv) forces
-        Jrow = np.concatenate([pre["Jn_rate"][idx_n], Jc.reshape(3 * n, nv)], axis=0)  # rates
+        Jx = np.zeros((0, nv)) if extra is None else extra[0]
+        Jxr = np.zeros((0, nv)) if extra is None else extra[1]
+        gx = np.zeros(0) if extra is None else extra[2]
+        Jall = np.concatenate([Jn[idx_n], Jx, Jc.reshape(3 * n, nv)], axis=0)  # (k, nv) forces
+        Jrow = np.concatenate([pre["Jn_rate"][idx_n], Jxr, Jc.reshape(3 * n, nv)], axis=0)
         Y = np.linalg.solve(H, Jall.T)  # H⁻¹ Jᵀ (nv, k)
         if P is not None:
             Y = P @ Y
@@ -982,7 +1116,7 @@ class WheelRailSolver:
             vfree = qvel + h * a0
         G = h * Y
         k = Jall.shape[0]
-        kn = idx_n.size
+        kn = idx_n.size + gx.size
         # creep gain E_i = ε_i C_i / V_i, zero for wheels off their rail or creep disabled
         in_contact = engaged if fixed_normal is None else fixed_normal > 0
         gain = np.where(in_contact & self.options.creep, pre["eps"] / pre["speed"], 0.0)
@@ -999,7 +1133,7 @@ class WheelRailSolver:
         if kn:
             A[:kn] = JG[:kn]
             # h1 is vertical; the rows are normal-distance rates: the normal gap is h1 cos α
-            gap = (np.asarray(pre["cp"].gap) * pre["cos_a"])[idx_n]
+            gap = np.concatenate([(np.asarray(pre["cp"].gap) * pre["cos_a"])[idx_n], gx])
             b[:kn] = -self.options.beta * gap / h - Jv[:kn]
         if self.options.implicit_creep:
             # θ-method on the creep rows (module docstring): F = −E J_t (θ v⁺ + (1 − θ) v)
@@ -1013,12 +1147,13 @@ class WheelRailSolver:
             b[kn:] = -Ebd @ (Jc.reshape(3 * n, nv) @ qvel)
         sol = np.linalg.solve(A, b)
         lam = np.zeros(n)
-        lam[idx_n] = sol[:kn]
+        lam[idx_n] = sol[: idx_n.size]
         F = sol[kn:].reshape(n, 3)
-        return lam, F
+        return lam, F, sol[idx_n.size: kn]
 
     def _solve_system_fast(self, pre: dict, a0, M, use_damping, h: float, engaged: np.ndarray,
-                           qvel: np.ndarray, fixed_normal: np.ndarray | None = None):
+                           qvel: np.ndarray, fixed_normal: np.ndarray | None = None,
+                           extra: tuple | None = None):
         """:meth:`_solve_system` as one compiled call (H assembled from MuJoCo's sparse rows)."""
         n = self.n
         d = self._data
@@ -1030,6 +1165,10 @@ class WheelRailSolver:
         gain = np.where(in_contact & self.options.creep, pre["eps"] / pre["speed"], 0.0)
         E = pre["C"] * gain[:, None, None]
         gap = (np.asarray(pre["cp"].gap) * pre["cos_a"])[idx_n]
+        mx = 0 if extra is None else extra[2].size
+        if mx:
+            gap = np.concatenate([gap, extra[2]])
+        kn = idx_n.size + mx
         b_normal = -self.options.beta * gap / h
         nefc = d.nefc
         if self.sparse_solve:
@@ -1039,17 +1178,31 @@ class WheelRailSolver:
             short = self.euler_shortcut and fixed_normal is None and d.nefc == d.ne
             # rows by index into the (6n, nv) row buffer (no copies: linear in the train)
             f_idx = np.concatenate([idx_n, self._creep_rows])
+            f_src = self._rows
             r_src = pre["Jn_rate"]
             r_idx = (self._no_rate if r_src is Jn else
                      np.concatenate([np.arange(idx_n.size), self._no_rate[idx_n.size:]]))
             if r_src is not Jn:
                 r_src = np.ascontiguousarray(r_src[idx_n])
+            if mx:
+                # two-point pairs: their rows after the main normal rows (a copy of the
+                # buffer, only on the steps that have second contacts)
+                f_src = np.concatenate([self._rows, extra[0]])
+                f_idx = np.concatenate([idx_n, 6 * n + np.arange(mx), self._creep_rows])
+                row_body = np.concatenate([self.carrier_body[idx_n], extra[3],
+                                           self._row_body[n: 4 * n]])
+                if r_src is Jn and extra[1] is extra[0]:
+                    r_idx = np.full(kn + 3 * n, -1, dtype=np.int64)
+                else:
+                    base = r_src if r_src is not Jn else Jn[idx_n]
+                    r_src = np.ascontiguousarray(np.concatenate([base, extra[1]]))
+                    r_idx = np.concatenate([np.arange(kn), np.full(3 * n, -1)]).astype(np.int64)
             sol, dq = _sp.solve_system_sparse(
                 d.qLD, d.qLDiagInv, d.M, rownnz, rowadr, colind, dofpar, doftree, ntree,
                 nefc, self._sparse, d.efc_J_rownnz, d.efc_J_rowadr, d.efc_J_colind, d.efc_J,
                 d.efc_D, d.efc_state, _QUADRATIC, self._damping, bool(use_damping), float(h),
-                a0, qvel, self._rows, f_idx, r_src, r_idx[: f_idx.size], row_body,
-                *self._chains, idx_n.size, b_normal, E,
+                a0, qvel, f_src, f_idx, r_src, r_idx[: f_idx.size], row_body,
+                *self._chains, kn, b_normal, E,
                 bool(self.options.implicit_creep), pre["Jc_qvel"], self._theta_min, short,
                 d.efc_force, self._solve_a0, d.qacc_smooth, d.efc_aref)
             if self._solve_a0:
@@ -1057,18 +1210,20 @@ class WheelRailSolver:
             self._qacc_next = (dq if self._solve_a0 else a0 + dq) if short else None
             lam = np.zeros(n)
             lam[idx_n] = sol[: idx_n.size]
-            return lam, sol[idx_n.size:].reshape(n, 3)
+            return lam, sol[kn:].reshape(n, 3), sol[idx_n.size: kn]
         Jc2 = Jc.reshape(3 * n, nv)
-        Jall = np.concatenate([Jn[idx_n], Jc2], axis=0)
-        Jrow = np.concatenate([pre["Jn_rate"][idx_n], Jc2], axis=0)
+        Jx = np.zeros((0, nv)) if extra is None else extra[0]
+        Jxr = np.zeros((0, nv)) if extra is None else extra[1]
+        Jall = np.concatenate([Jn[idx_n], Jx, Jc2], axis=0)
+        Jrow = np.concatenate([pre["Jn_rate"][idx_n], Jxr, Jc2], axis=0)
         sol = _jit.solve_system_kernel(
             M.copy(), nefc, self._sparse, d.efc_J_rownnz, d.efc_J_rowadr, d.efc_J_colind,
             d.efc_J, d.efc_D, d.efc_state, _QUADRATIC, self._damping, bool(use_damping),
-            float(h), a0, qvel, Jall, Jrow, idx_n.size, b_normal, E,
+            float(h), a0, qvel, Jall, Jrow, kn, b_normal, E,
             bool(self.options.implicit_creep), pre["Jc_qvel"], self._theta_min)
         lam = np.zeros(n)
         lam[idx_n] = sol[: idx_n.size]
-        return lam, sol[idx_n.size:].reshape(n, 3)
+        return lam, sol[kn:].reshape(n, 3), sol[idx_n.size: kn]
 
     def _inner_equality(self, m: mujoco.MjModel, d: mujoco.MjData) -> StepContact:
         h = m.opt.timestep
@@ -1076,31 +1231,222 @@ class WheelRailSolver:
         pre = self._prepare(m, d)
         cp = pre["cp"]
         gap = np.asarray(cp.gap)
-        # released wheels re-engage when their gap closes
-        reeng = ~self.engaged & (gap <= 0)
-        for i in np.flatnonzero(reeng):
-            self.events.append(LiftEvent(d.time, int(i), self.vehicle.names[i], "reengage",
-                                         float(gap[i])))
-        self.engaged |= reeng
         Ff, FNf, wf = self._flange(d, pre)
         self._apply_flange(d, Ff)
+        sec = self._second_rows(m, d, pre)
+        ft2 = self._apply_second_friction(d, sec)
         a0, H, P = self._a0_and_maps(m, d, h)
-        lam, F = self._solve_system(pre, a0, H, P, h, self.engaged, pre["qvel"])
-        lifting = self.engaged & (lam < 0)
-        if lifting.any():
-            for i in np.flatnonzero(lifting):
-                self.events.append(LiftEvent(d.time, int(i), self.vehicle.names[i], "lift",
-                                             float(lam[i])))
-            if self.options.on_lift == "stop":
-                self.stop_requested = True
-            else:
-                self.engaged &= ~lifting
-                lam, F = self._solve_system(pre, a0, H, P, h, self.engaged, pre["qvel"])
-        self._check_derail(d, gap, np.asarray(cp.w))
+        candidate = self._contact_candidates(pre, gap, h)
+        cand2 = None if sec is None else self._second_candidates(sec, pre["qvel"], h)
+        lam, F, active, lam2, active2 = self._active_set(d, pre, a0, H, P, h, candidate,
+                                                         sec, cand2)
+        touching = active.copy()
+        if sec is not None:
+            touching[sec["wheel"][active2]] = True
+        # a wheel lifts when neither of its contacts carries (a tread released while its
+        # flange carries is a one-point contact, not a lift)
+        was = self.in_contact
+        lifting = was & ~touching
+        if lifting.any() and self.options.on_lift == "stop":
+            # keep the wheel's (tension) solution for this last step and end the run
+            active = active | lifting
+            d.efc_force[: d.nefc] = self._efc_force0
+            extra = None if sec is None else self._extra_rows(sec, active2)
+            lam, F, lam2_a = self._solve_system(pre, a0, H, P, h, active, pre["qvel"],
+                                                extra=extra)
+            if sec is not None:
+                lam2 = np.zeros(sec["wheel"].size)
+                lam2[active2] = lam2_a
+            touching |= lifting
+            self.stop_requested = True
+        for i in np.flatnonzero(lifting):
+            self.events.append(LiftEvent(d.time, int(i), self.vehicle.names[i], "lift",
+                                         float(self._lift_lambda[i])))
+        for i in np.flatnonzero(touching & ~was):
+            self.events.append(LiftEvent(d.time, int(i), self.vehicle.names[i], "reengage",
+                                         float(gap[i])))
+        self.engaged = active
+        self.in_contact = touching
+        w_check = np.asarray(cp.w)
+        if sec is not None:
+            # flange climb is judged on the flange-side point where it carries
+            w_check = w_check.copy()
+            w_check[sec["wheel"][active2]] = sec["w"][active2]
+        self._check_derail(d, gap, w_check)
         self._apply(d, pre, lam, F)
+        Ff, FNf, wf = self._apply_second(d, sec, lam2, ft2, Ff, FNf, wf)
         if not self.frozen:
             self.normal_prev = np.where(self.engaged, lam, 0.0)
         return self._record(pre, lam, F, Ff, FNf, wf, lifting, gap)
+
+    def _contact_candidates(self, pre: dict, gap: np.ndarray, h: float) -> np.ndarray:
+        """Wheels whose main normal row may be active at the end of this step: the engaged
+        ones, and released ones whose gap, advanced by the current normal velocity, comes
+        within :data:`CANDIDATE_GAP_G` g h² of the rail (any acceleration a step can reach)."""
+        candidate = self.engaged.copy()
+        released = np.flatnonzero(~self.engaged)
+        if released.size:
+            vn = pre["Jn_rate"][released] @ pre["qvel"]  # normal-distance rate [m/s]
+            g_n = gap[released] * pre["cos_a"][released]
+            candidate[released] = g_n + h * vn <= CANDIDATE_GAP_G * 9.81 * h * h
+        return candidate
+
+    @staticmethod
+    def _second_candidates(sec: dict, qvel: np.ndarray, h: float) -> np.ndarray:
+        """Second contacts whose row may be active at the end of the step (the rule of
+        :meth:`_contact_candidates`)."""
+        vn = sec["J_rate"] @ qvel
+        return sec["gap"] + h * vn <= CANDIDATE_GAP_G * 9.81 * h * h
+
+    @staticmethod
+    def _extra_rows(sec: dict, active2: np.ndarray) -> tuple | None:
+        if not active2.any():
+            return None
+        J = sec["J"][active2]
+        Jr = J if sec["J_rate"] is sec["J"] else sec["J_rate"][active2]
+        return (J, Jr, sec["gap"][active2], sec["carrier"][active2])
+
+    def _active_set(self, d: mujoco.MjData, pre: dict, a0, H, P, h: float,
+                    candidate: np.ndarray, sec: dict | None = None,
+                    cand2: np.ndarray | None = None):
+        """The unilateral normal contact of (1.4): which candidate rows hold h1 = 0 this step.
+
+        The rows (main contacts, then the second contacts of two-point pairs) satisfy the LCP
+        λ ≥ 0, w = J v⁺ + β g / h ≥ 0, λ w = 0. Solved by principal pivoting with solves only
+        (no Delassus matrix is formed): start from the rows that carried last step, drop
+        every row with λ < 0 and re-solve; once all λ ≥ 0, test the inactive candidate rows
+        one at a time, least index first (Murty's rule): a row whose activation gives it
+        λ > 0 would have w < 0 inactive (for one row the two are equivalent: w = −S λ with
+        its Schur complement S > 0), so it joins and the loop goes on. Every solve either
+        drops rows or adds one that must carry; the loop is bounded by
+        :data:`LCP_MAX_SOLVES_PER_ROW` solves per row, after which the last solution with all
+        λ ≥ 0 is kept. A released wheel approaching its rail is a candidate
+        (:meth:`_contact_candidates`): it lands at g = 0 in the step its gap would close.
+
+        Returns (λ (n,), F (n, 3), active (n,) bool, λ₂ (m,), active₂ (m,) bool) (m: the
+        paired wheels of ``sec``); ``self._lift_lambda`` keeps each dropped main row's λ [N].
+        """
+        n = self.n
+        m2 = 0 if sec is None else sec["wheel"].size
+        gap = np.asarray(pre["cp"].gap)
+        cand = candidate.copy()
+        act = candidate & (self.engaged | (gap <= 0))
+        if m2:
+            cand = np.concatenate([cand, cand2])
+            carried = self.second_prev[sec["wheel"]] > 0
+            act = np.concatenate([act, cand2 & (carried | (sec["gap"] <= 0))])
+        self._lift_lambda = np.zeros(n)
+        # the sparse Euler shortcut updates MuJoCo's efc_force in place: restore it per pass
+        f0 = self._efc_force0 = d.efc_force[: d.nefc].copy()
+        tested = np.zeros(n + m2, dtype=bool)
+        best = None
+        for _ in range(LCP_MAX_SOLVES_PER_ROW * (n + m2) + 2):
+            extra = None if m2 == 0 else self._extra_rows(sec, act[n:])
+            lam, F, lx = self._solve_system(pre, a0, H, P, h, act[:n], pre["qvel"],
+                                            extra=extra)
+            lam_all = np.zeros(n + m2)
+            lam_all[:n] = lam
+            if m2:
+                lam_all[n:][act[n:]] = lx
+            neg = act & (lam_all < 0)
+            if neg.any():
+                self._lift_lambda[neg[:n]] = lam[neg[:n]]
+                act = act & ~neg
+                tested[:] = False
+                d.efc_force[: d.nefc] = f0
+                continue
+            best = (lam, F, lam_all[n:].copy(), act.copy(),
+                    None if self._qacc_next_or_none() is None else self._qacc_next.copy(),
+                    d.efc_force[: d.nefc].copy())
+            pending = np.flatnonzero(cand & ~act & ~tested)
+            if pending.size == 0:
+                break
+            i = pending[0]
+            trial = act.copy()
+            trial[i] = True
+            extra = None if m2 == 0 else self._extra_rows(sec, trial[n:])
+            d.efc_force[: d.nefc] = f0
+            lam_t, F_t, lx_t = self._solve_system(pre, a0, H, P, h, trial[:n], pre["qvel"],
+                                                  extra=extra)
+            lam_i = lam_t[i] if i < n else lx_t[np.count_nonzero(trial[n: i])]
+            if lam_i > 0:
+                act = trial
+                tested[:] = False
+            else:
+                tested[i] = True
+            d.efc_force[: d.nefc] = f0
+        if best is None:  # no all-nonnegative set within the bound: every row released
+            act = np.zeros(n + m2, dtype=bool)
+            extra = None
+            lam, F, _ = self._solve_system(pre, a0, H, P, h, act[:n], pre["qvel"])
+            best = (lam, F, np.zeros(m2), act, self._qacc_next_or_none(),
+                    d.efc_force[: d.nefc].copy())
+        lam, F, lam2, act, qn, ef = best
+        if hasattr(self, "_qacc_next"):
+            self._qacc_next = qn
+        d.efc_force[: d.nefc] = ef
+        return lam, F, act[:n], lam2, act[n:]
+
+    def _qacc_next_or_none(self) -> np.ndarray | None:
+        return getattr(self, "_qacc_next", None)
+
+    def _apply_second_friction(self, d: mujoco.MjData, sec: dict | None) -> np.ndarray | None:
+        """The second contacts' dry friction of §1.4.3, μ λ₂ (previous step: explicit, like the
+        Hertz ellipse of the main contact) opposite the material point's sliding velocity, on
+        the wheel at Q₂. Applied before MuJoCo's a0 (like the elastic flange), so it is part
+        of every solve path. Returns the forces (m, 3) world, or None."""
+        if sec is None:
+            return None
+        idx = sec["wheel"]
+        prev = self.second_prev[idx]
+        if not np.any(prev > 0):
+            return np.zeros((idx.size, 3))
+        mu = np.broadcast_to(np.asarray(self.vehicle.mu, dtype=float), (self.n,))[idx]
+        ft = _sc.dry_friction(sec["v_material"], sec["normal"], prev, mu)
+        rw = sec["Q"] - np.asarray(d.xipos)[sec["wheel_body"]]
+        xf = np.zeros((d.xfrc_applied.shape[0], 6))
+        np.add.at(xf, sec["wheel_body"], np.concatenate([ft, _cross(rw, ft)], axis=1))
+        d.xfrc_applied[:] += xf
+        return ft
+
+    def _apply_second(self, d: mujoco.MjData, sec: dict | None, lam2: np.ndarray,
+                      ft: np.ndarray | None, Ff: np.ndarray, FNf: np.ndarray, wf: np.ndarray):
+        """Apply the second contacts' normal forces λ₂ along their normal on the carrier at Q₂
+        (as the main contact's); returns the flange records (force (n,3) world with the
+        friction, normal force (n,), w (n,)) with the second contacts added."""
+        if sec is None:
+            return self._second_records(None, None, None, Ff, FNf, wf)
+        fN = lam2[:, None] * sec["normal"]
+        rc = sec["Q"] - np.asarray(d.xipos)[sec["carrier"]]
+        xf = np.zeros((d.xfrc_applied.shape[0], 6))
+        np.add.at(xf, sec["carrier"], np.concatenate([fN, _cross(rc, fN)], axis=1))
+        d.xfrc_applied[:] += xf
+        return self._second_records(sec, lam2, ft, Ff, FNf, wf)
+
+    def _second_records(self, sec: dict | None, lam2, ft, Ff, FNf, wf):
+        """The second contacts in the flange records; keeps λ₂ for the next step's friction."""
+        if sec is None:
+            self.second_point = np.full((self.n, 3), np.nan)
+            if not self.frozen:
+                self.second_prev = np.zeros(self.n)
+            return Ff, FNf, wf
+        idx = sec["wheel"]
+        fN = lam2[:, None] * sec["normal"]
+        if ft is None:
+            ft = np.zeros_like(fN)
+        on = lam2 > 0
+        self.second_point = np.full((self.n, 3), np.nan)
+        self.second_point[idx[on]] = sec["Q"][on]
+        Ff = np.array(Ff)
+        FNf = np.array(FNf)
+        wf = np.array(wf)
+        Ff[idx] += fN + ft
+        FNf[idx] += lam2
+        wf[idx] = np.where(on, sec["w"], wf[idx])
+        if not self.frozen:
+            self.second_prev = np.zeros(self.n)
+            self.second_prev[idx] = np.maximum(lam2, 0.0)
+        return Ff, FNf, wf
 
     def _check_derail(self, d: mujoco.MjData, gap: np.ndarray, w: np.ndarray) -> None:
         """Derailment: a released wheel lifted beyond LIFT_DERAIL_GAP, or a contact point past
@@ -1193,21 +1539,43 @@ class WheelRailSolver:
         cp = pre["cp"]
         gap = np.asarray(cp.gap)
         g_world, g_wheel = self._contact_geoms(m)
-        nw, Qw = pre["nw"], pre["Qw"]
         cosa = 1.0 / np.sqrt(1.0 + np.asarray(cp.tan_alpha) ** 2)
+        sec = self._second_rows(m, d, pre)
+        # the second contacts of two-point pairs are injected too (MuJoCo decides whether they
+        # carry); only those the candidate rule lets in (the equality mode's rows)
+        inj2 = (np.zeros(0, dtype=bool) if sec is None
+                else self._second_candidates(sec, pre["qvel"], h))
         first = d.ncon
-        for i in range(self.n):  # mj_addContact takes one contact per call
+        pos = pre["Qw"]
+        nrm = pre["nw"]
+        t1s = pre["Tw"][:, 0]
+        dist = gap * cosa
+        wheel_of = np.arange(self.n)
+        if inj2.any():
+            pos = np.concatenate([pos, sec["Q"][inj2]])
+            nrm = np.concatenate([nrm, sec["normal"][inj2]])
+            # any tangent: condim 1 has no friction rows
+            n2 = sec["normal"][inj2]
+            t2 = np.stack([np.ones(n2.shape[0]), np.zeros(n2.shape[0]),
+                           np.zeros(n2.shape[0])], axis=1)
+            t2 = t2 - np.sum(t2 * n2, axis=1)[:, None] * n2
+            t2 /= np.linalg.norm(t2, axis=1)[:, None]
+            t1s = np.concatenate([t1s, t2])
+            dist = np.concatenate([dist, sec["gap"][inj2]])
+            wheel_of = np.concatenate([wheel_of, sec["wheel"][inj2]])
+        for i in range(pos.shape[0]):  # mj_addContact takes one contact per call
             con = mujoco.MjContact()
-            con.geom = [g_world, int(g_wheel[i])]
-            con.geom1, con.geom2 = g_world, int(g_wheel[i])
+            gw = int(g_wheel[wheel_of[i]])
+            con.geom = [g_world, gw]
+            con.geom1, con.geom2 = g_world, gw
             con.flex = [-1, -1]
             con.elem = [-1, -1]
             con.vert = [-1, -1]
-            con.pos = Qw[i]
-            t1 = pre["Tw"][i, 0]
-            t2 = _cross(nw[i], t1)
-            con.frame = np.concatenate([nw[i], t1, t2])
-            con.dist = float(gap[i] * cosa[i])  # normal distance
+            con.pos = pos[i]
+            t1 = t1s[i]
+            t2 = _cross(nrm[i], t1)
+            con.frame = np.concatenate([nrm[i], t1, t2])
+            con.dist = float(dist[i])  # normal distance
             con.dim = 1
             con.includemargin = 0.0
             con.mu = 0.0
@@ -1222,19 +1590,25 @@ class WheelRailSolver:
         mujoco.mj_island(m, d)
         mujoco.mj_projectConstraint(m, d)
         mujoco.mj_referenceConstraint(m, d)
-        self._frame_rate_aref(d, pre, first)
+        self._frame_rate_aref(d, pre, first, sec, inj2)
         Ff, FNf, wf = self._flange(d, pre)
         self._apply_flange(d, Ff)
+        ft2 = self._apply_second_friction(d, sec)
         a0, H, P = self._a0_and_maps(m, d, h)
-        N_now = self._contact_normal_forces(d, first)
-        lam_dummy, F = self._solve_system(pre, a0, H, P, h, np.zeros(self.n, dtype=bool),
-                                          pre["qvel"], fixed_normal=np.maximum(N_now, 1e-9))
+        N_all = self._contact_normal_forces(d, first)
+        N_now = N_all[: self.n]
+        lam_dummy, F, _ = self._solve_system(pre, a0, H, P, h, np.zeros(self.n, dtype=bool),
+                                             pre["qvel"], fixed_normal=np.maximum(N_now, 1e-9))
         self._apply(d, pre, np.zeros(self.n), F)
         self._contact_first = first
+        # the second contacts' records are completed after mj_step2 (step), with MuJoCo's
+        # normal forces of the final solve, like the main contacts'
+        self._contact_second = (sec, inj2, ft2, (Ff, FNf, wf))
         # the normal force is MuJoCo's solution with the creep forces present: read after step2
         return self._record(pre, N_now, F, Ff, FNf, wf, np.zeros(self.n, dtype=bool), gap)
 
-    def _frame_rate_aref(self, d: mujoco.MjData, pre: dict, first: int) -> None:
+    def _frame_rate_aref(self, d: mujoco.MjData, pre: dict, first: int,
+                         sec: dict | None = None, inj2: np.ndarray | None = None) -> None:
         """Add the local track frame's motion to the injected contacts' reference acceleration.
 
         MuJoCo's rate of an injected contact is ``J_n v`` (the wheel's motion against a fixed
@@ -1246,9 +1620,11 @@ class WheelRailSolver:
         if self._straight or pre["Jn_rate"] is pre["Jn"]:
             return
         extra = (pre["Jn_rate"] - pre["Jn"]) @ pre["qvel"]
+        if sec is not None and inj2.any() and sec["J_rate"] is not sec["J"]:
+            extra = np.concatenate([extra, ((sec["J_rate"] - sec["J"])[inj2]) @ pre["qvel"]])
         if not np.any(extra):
             return
-        for k in range(self.n):
+        for k in range(extra.size):
             adr = d.contact[first + k].efc_address
             if adr >= 0:
                 d.efc_aref[adr] -= d.efc_KBIP[adr, 1] * extra[k]

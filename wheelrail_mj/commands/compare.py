@@ -506,8 +506,13 @@ def _simulation_series(path: Path, mode: str, args: argparse.Namespace) -> dict[
     res = sim.run(args.duration, progress=False)
     info = res.info
     m = sim.model
+    # the wheel's normal load: its main contact and its second (flange or two-point) contact,
+    # as the native mode's sum over a wheel's tread and flange geoms
+    arrays = dict(res.arrays)
+    arrays["normal_force"] = np.asarray(arrays["normal_force"]) + np.asarray(
+        arrays["flange_force"])
     s = {
-        k: res.arrays[k]
+        k: arrays[k]
         for k in (
             "time",
             "distance",
