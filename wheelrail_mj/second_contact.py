@@ -73,47 +73,59 @@ def pair_contacts(cp: Any, eligible: np.ndarray, prev: ContactPairs | None = Non
                   window: float = SECOND_CONTACT_WINDOW) -> ContactPairs:
     """Pair each eligible wheel's two least-gap minima of the search, keeping identities.
 
-    A wheel paired in the previous step keeps its main and second contact by continuity: the
-    candidates nearest to last step's main and second w (so the two points do not swap roles
-    when their gaps change order, which they do every step in a two-point contact). A wheel
-    not paired before pairs its least-gap point (main) with the next one.
+    The main contact is the candidate nearest to last step's main w (continuity: the two
+    points of a two-point contact do not swap roles when their gaps change order, which they
+    do every step), the second one the candidate nearest to last step's second w, or the
+    least-gap other one. Without a previous step the main contact is the least gap.
 
     Parameters
     ----------
     cp : ContactPoint of the search (``candidate_w``, ``candidate_gap`` (n, K) sorted by gap)
     eligible : (n,) bool wheels that may have a second row (no fixed flange point)
     prev : the previous step's pairs, or None
-    window : [m] the second point's gap must be below it, and the two points at least
-             :data:`SECOND_CONTACT_MIN_SEPARATION` apart
+    window : [m] both points' gaps must be below it, and the two points at least
+             :data:`SECOND_CONTACT_MIN_SEPARATION` apart; an unpaired wheel's contact is the
+             search's least gap
     """
     cw = np.asarray(cp.candidate_w)
     cg = np.asarray(cp.candidate_gap)
     w = np.asarray(cp.w)
     n, K = cw.shape
-    rows = np.arange(n)
-    i_main = np.zeros(n, dtype=np.intp)
-    i_sec = np.ones(n, dtype=np.intp)
-    if prev is not None and K >= 2:
-        track = prev.has_second & eligible
-        if track.any():
-            found = np.isfinite(cw)  # NaN-padded: argmin would pick a NaN
-            dm = np.where(found, np.abs(cw - prev.main_w[:, None]), np.inf)
-            ds = np.where(found, np.abs(cw - prev.second_w[:, None]), np.inf)
-            im = np.argmin(dm, axis=1)
-            ds[rows, im] = np.inf
-            is_ = np.argmin(ds, axis=1)
-            i_main = np.where(track, im, i_main)
-            i_sec = np.where(track, is_, i_sec)
     if K < 2:
         return ContactPairs(w, np.full(n, np.nan), np.zeros(n, dtype=bool))
+    rows = np.arange(n)
+    found = np.isfinite(cw)  # NaN-padded: argmin would pick a NaN
+    i_main = np.zeros(n, dtype=np.intp)
+    i_sec = np.ones(n, dtype=np.intp)
+    if prev is not None:
+        track = eligible & np.isfinite(prev.main_w)
+        dm = np.where(found, np.abs(cw - prev.main_w[:, None]), np.inf)
+        im = np.where(track, np.argmin(dm, axis=1), 0)
+        # the second: nearest to last step's second, else the least-gap other candidate
+        ds = np.where(found, np.abs(cw - np.where(prev.has_second, prev.second_w,
+                                                  np.nan)[:, None]), np.inf)
+        ds[rows, im] = np.inf
+        is_ = np.where(prev.has_second & track, np.argmin(ds, axis=1),
+                       np.where(im == 0, 1, 0))
+        i_main, i_sec = im, is_
     wm, ws = cw[rows, i_main], cw[rows, i_sec]
-    gs = cg[rows, i_sec]
-    pair = (eligible & np.isfinite(ws) & np.isfinite(gs) & (gs <= window)
+    gm, gs = cg[rows, i_main], cg[rows, i_sec]
+    pair = (eligible & np.isfinite(ws) & np.isfinite(gs) & np.isfinite(gm)
+            & (np.maximum(gm, gs) <= window)
             & (np.abs(ws - wm) >= SECOND_CONTACT_MIN_SEPARATION))
-    # unpaired: the search's least gap is the contact
     main_w = np.where(pair, wm, w)
     swapped = pair & (i_main != 0)
     return ContactPairs(main_w, np.where(pair, ws, np.nan), swapped)
+
+
+def role_switched(prev: ContactPairs | None, now: ContactPairs) -> np.ndarray:
+    """(n,) bool: wheels whose main contact this step is last step's second one (a pair
+    dissolved onto its second point): their load histories swap roles."""
+    if prev is None:
+        return np.zeros(now.main_w.shape[0], dtype=bool)
+    d_sec = np.abs(now.main_w - prev.second_w)
+    d_main = np.abs(now.main_w - prev.main_w)
+    return prev.has_second & (d_sec < d_main)
 
 
 def keep_distinct_angles(pairs: ContactPairs, angle_main: np.ndarray,

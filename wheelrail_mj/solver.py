@@ -151,10 +151,10 @@ CONTACT_SOLREF_STEPS = 2.0
 # A gap beyond this (m) on a released wheel while it flies is still 'in the air'; a wheel whose
 # gap exceeds LIFT_DERAIL_GAP has derailed (lifted off its rail by more than the flange needs).
 LIFT_DERAIL_GAP = 0.03
-# A released wheel is a candidate for its normal row when its gap, advanced one step at its
-# normal velocity, is within CANDIDATE_GAP_G g h² of the rail: 10 g bounds the normal
-# acceleration a step of a railway vehicle reaches short of an impact (the unilateral solve
-# then decides; a larger value only costs extra solves while a wheel flies).
+# A released row is a candidate when β g + h J v ≤ CANDIDATE_GAP_G g h² (it may need force this
+# step, WheelRailSolver._contact_candidates): 10 g bounds the normal acceleration a step of a
+# railway vehicle reaches short of an impact (the unilateral solve then decides; a larger
+# value only costs extra solves while a wheel flies).
 CANDIDATE_GAP_G = 10.0
 # Bound of the unilateral solve (WheelRailSolver._active_set): solves per candidate row.
 LCP_MAX_SOLVES_PER_ROW = 3
@@ -179,6 +179,7 @@ CREEP_THETA_MIN = 0.5
 _CREEP_THETA = {"trapezoidal": CREEP_THETA_MIN, "backward-euler": 1.0}
 
 _QUADRATIC = int(mujoco.mjtConstraintState.mjCNSTRSTATE_QUADRATIC)
+_SATISFIED = int(mujoco.mjtConstraintState.mjCNSTRSTATE_SATISFIED)
 
 
 class DivergenceError(RuntimeError):
@@ -572,6 +573,13 @@ class WheelRailSolver:
             pairs = _sc.keep_distinct_angles(pairs, np.asarray(fm.contact_angle),
                                              np.asarray(f2.contact_angle), np.asarray(cp.w))
             self._second_fp = f2
+        switched = _sc.role_switched(self._pairs_prev, pairs)
+        if switched.any() and not self.frozen:
+            # the main contact continues last step's second one: its λ history and state
+            sp = self.second_prev.copy()
+            self.second_prev = np.where(switched, np.nan_to_num(self.normal_prev), sp)
+            self.normal_prev = np.where(switched, sp, self.normal_prev)
+            self.engaged = np.where(switched, sp > 0, self.engaged)
         self._pairs_prev = pairs
         if not pairs.has_second.any():
             return cp
@@ -1010,8 +1018,15 @@ class WheelRailSolver:
         g = float(np.linalg.norm(m.opt.gravity))
         return np.full(self.n, float(np.sum(m.body_mass)) * g / max(self.n, 1))
 
-    def _a0_and_maps(self, m: mujoco.MjModel, d: mujoco.MjData, h: float):
-        """MuJoCo's acceleration without this layer's forces, H and the velocity map."""
+    def _a0_and_maps(self, m: mujoco.MjModel, d: mujoco.MjData, h: float,
+                     injected_from: int | None = None):
+        """MuJoCo's acceleration without this layer's forces, H and the velocity map.
+
+        ``injected_from``: the contact mode's first injected contact; those MuJoCo's solve
+        leaves without force are marked satisfied before H is formed (MuJoCo's soft contact
+        counts a row with a positive distance as quadratic while it carries nothing: left in
+        H it would hold the creep solve at a point not touching; mj_step2 re-solves and sets
+        its own states again)."""
         mujoco.mj_fwdActuation(m, d)
         mujoco.mj_fwdAcceleration(m, d)
         # only equality rows: MuJoCo's solve is one exact Newton step on a quadratic; the sparse
@@ -1021,6 +1036,11 @@ class WheelRailSolver:
         if self._solve_a0:
             return np.array(d.qacc_smooth), self._Mbuf, velocity_map_used(m)
         mujoco.mj_fwdConstraint(m, d)
+        if injected_from is not None:
+            for k in range(injected_from, d.ncon):  # a few contacts: C-struct access per item
+                adr = d.contact[k].efc_address
+                if adr >= 0 and d.efc_force[adr] <= 0.0:
+                    d.efc_state[adr] = _SATISFIED
         a0 = np.array(d.qacc)
         if self._fast:
             # H is assembled inside the kernel from MuJoCo's sparse rows; P is a flag here
@@ -1281,22 +1301,23 @@ class WheelRailSolver:
 
     def _contact_candidates(self, pre: dict, gap: np.ndarray, h: float) -> np.ndarray:
         """Wheels whose main normal row may be active at the end of this step: the engaged
-        ones, and released ones whose gap, advanced by the current normal velocity, comes
-        within :data:`CANDIDATE_GAP_G` g h² of the rail (any acceleration a step can reach)."""
+        ones, and released ones that may need force this step. A row holds J v⁺ ≥ −β g / h
+        (g > 0: the approach it allows), so a released one can need force only if
+        β g + h J v ≤ :data:`CANDIDATE_GAP_G` g h² (any acceleration a step can reach)."""
         candidate = self.engaged.copy()
         released = np.flatnonzero(~self.engaged)
         if released.size:
             vn = pre["Jn_rate"][released] @ pre["qvel"]  # normal-distance rate [m/s]
             g_n = gap[released] * pre["cos_a"][released]
-            candidate[released] = g_n + h * vn <= CANDIDATE_GAP_G * 9.81 * h * h
+            candidate[released] = (self.options.beta * g_n + h * vn
+                                   <= CANDIDATE_GAP_G * 9.81 * h * h)
         return candidate
 
-    @staticmethod
-    def _second_candidates(sec: dict, qvel: np.ndarray, h: float) -> np.ndarray:
+    def _second_candidates(self, sec: dict, qvel: np.ndarray, h: float) -> np.ndarray:
         """Second contacts whose row may be active at the end of the step (the rule of
         :meth:`_contact_candidates`)."""
         vn = sec["J_rate"] @ qvel
-        return sec["gap"] + h * vn <= CANDIDATE_GAP_G * 9.81 * h * h
+        return self.options.beta * sec["gap"] + h * vn <= CANDIDATE_GAP_G * 9.81 * h * h
 
     @staticmethod
     def _extra_rows(sec: dict, active2: np.ndarray) -> tuple | None:
@@ -1594,7 +1615,7 @@ class WheelRailSolver:
         Ff, FNf, wf = self._flange(d, pre)
         self._apply_flange(d, Ff)
         ft2 = self._apply_second_friction(d, sec)
-        a0, H, P = self._a0_and_maps(m, d, h)
+        a0, H, P = self._a0_and_maps(m, d, h, injected_from=first)
         N_all = self._contact_normal_forces(d, first)
         N_now = N_all[: self.n]
         lam_dummy, F, _ = self._solve_system(pre, a0, H, P, h, np.zeros(self.n, dtype=bool),
