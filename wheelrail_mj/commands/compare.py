@@ -517,6 +517,7 @@ def _simulation_series(path: Path, mode: str, args: argparse.Namespace) -> dict[
             "time",
             "distance",
             "normal_force",
+            "flange_force",
             "lateral_displacement",
             "attack_angle",
             "speed",
