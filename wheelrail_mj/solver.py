@@ -159,6 +159,10 @@ LIFT_DERAIL_GAP = 0.03
 CANDIDATE_GAP_G = 10.0
 # Bound of the unilateral solve (WheelRailSolver._active_set): solves per candidate row.
 LCP_MAX_SOLVES_PER_ROW = 3
+# An inactive candidate row whose w = J v⁺ + β g / h at the current solution exceeds this [m/s]
+# gets no trial solve (WheelRailSolver._lcp_screen): 1 mm/s, against the 10–100 mm/s of a row
+# that has to close a 10–100 µm gap in a 1 ms step.
+LCP_SCREEN_SPEED = 1e-3
 # Arc-length step (m) of the central difference of the track roll (cant ramps, §1.2.2).
 FRAME_RATE_DS = 0.05
 # A main contact flange-side of this fraction of a fixed flange point's s (wheels with
@@ -494,6 +498,8 @@ class WheelRailSolver:
         self.second_prev = np.zeros(n)  # second contact's normal force of the last step [N]
         self._pairs: _sc.ContactPairs | None = None
         self._pairs_prev: _sc.ContactPairs | None = None
+        self._pair_eligible: np.ndarray | None = None
+        self._slope_table: tuple | None = None
         self.events: list[LiftEvent] = []
         self.stop_requested = False
         self.last: StepContact | None = None
@@ -671,9 +677,8 @@ class WheelRailSolver:
         cp = self._unpacked(packed, cw, cg, out is bufs[1])
         self.warm = cp  # its candidate_w (the search's) is the next warm start
         self._packed_now = (cp, packed)
-        # two-point pairs; a re-evaluated main contact is a new ContactPoint, for which the
-        # prepare step takes its unpacked path
-        cp = self._pair_contacts(cp, x_loc, RG_loc)
+        # two-point pairs (a re-evaluated main contact is written into the packed rows)
+        cp = self._pair_contacts(cp, x_loc, RG_loc, packed)
         return cp, R, origin, x_loc, RG_loc
 
     def _unpacked(self, packed, cw, cg, second: bool) -> Any:
@@ -719,25 +724,45 @@ class WheelRailSolver:
             bad = g["bad"]
             fp = self._contact_at_packed(x_loc, RG_loc, g["w_sel"], g["tread"])
             packed[bad] = fp[bad]
-    def _pair_contacts(self, cp: Any, x_loc: np.ndarray, RG_loc: np.ndarray) -> Any:
+    def _pair_contacts(self, cp: Any, x_loc: np.ndarray, RG_loc: np.ndarray,
+                       packed: np.ndarray | None = None) -> Any:
         """Two-point contact (:mod:`wheelrail_mj.second_contact`): pair the search's two
-        least-gap minima; where the least gap is the flange-side one, the main contact becomes
-        the tread-side one (re-evaluated with ``contact_at``)."""
+        least-gap minima, keeping identities; where the main contact is not the search's least
+        gap it is re-evaluated at its w (``contact_at``). ``packed``: the fast geometry's rows
+        behind ``cp`` (its fields are views of them): the main contact is then rewritten in
+        place and ``cp`` itself returned."""
         self._pairs = None
         if not self.options.two_point or self.frozen:
             self._pairs_prev = None
             return cp
-        eligible = ~np.isfinite(self.flange_w_fixed)
-        if not eligible.any():
+        eligible = self._pair_eligible
+        if eligible is None:
+            eligible = self._pair_eligible = ~np.isfinite(self.flange_w_fixed)
+        if not eligible.any() or (self._pairs_prev is None
+                                  and not self._pair_possible(cp, eligible)):
+            self._pairs_prev = None
             return cp
         pairs = _sc.pair_contacts(cp, eligible, self._pairs_prev)
+        rows_m = None
         if pairs.has_second.any():
             has = pairs.has_second
-            fm = self.geometry.contact_at(self.surfaces, x_loc, RG_loc, pairs.main_w)
-            f2 = self.geometry.contact_at(self.surfaces, x_loc, RG_loc,
-                                          np.where(has, pairs.second_w, pairs.main_w))
-            pairs = _sc.keep_distinct_angles(pairs, np.asarray(fm.contact_angle),
-                                             np.asarray(f2.contact_angle), np.asarray(cp.w))
+            w2 = np.where(has, pairs.second_w, pairs.main_w)
+            if packed is not None:
+                g = self._geo
+                if "pair_bufs" not in g:
+                    g["pair_bufs"] = (self.geometry._new_packed(self.n),
+                                      self.geometry._new_packed(self.n))
+                bm, b2 = g["pair_bufs"]
+                rows_m = self._contact_at_packed(x_loc, RG_loc, pairs.main_w, bm)
+                self._contact_at_packed(x_loc, RG_loc, w2, b2)
+                f2 = self.geometry.unpack_contact(*b2)
+                angle_m = rows_m[:, g["gk"].O_ANGLE]
+            else:
+                fm = self.geometry.contact_at(self.surfaces, x_loc, RG_loc, pairs.main_w)
+                f2 = self.geometry.contact_at(self.surfaces, x_loc, RG_loc, w2)
+                angle_m = np.asarray(fm.contact_angle)
+            pairs = _sc.keep_distinct_angles(pairs, angle_m, np.asarray(f2.contact_angle),
+                                             np.asarray(cp.w))
             self._second_fp = f2
         switched = _sc.role_switched(self._pairs_prev, pairs)
         if switched.any() and not self.frozen:
@@ -746,13 +771,47 @@ class WheelRailSolver:
             self.second_prev = np.where(switched, np.nan_to_num(self.normal_prev), sp)
             self.normal_prev = np.where(switched, sp, self.normal_prev)
             self.engaged = np.where(switched, sp > 0, self.engaged)
-        self._pairs_prev = pairs
+        self._pairs_prev = pairs if pairs.has_second.any() else None
         if not pairs.has_second.any():
             return cp
         self._pairs = pairs
         if pairs.swapped.any():
-            cp = _sc.replace_wheels(cp, fm, pairs.swapped)
+            if rows_m is not None:
+                packed[pairs.swapped] = rows_m[pairs.swapped]
+            else:
+                cp = _sc.replace_wheels(cp, fm, pairs.swapped)
         return cp
+
+    def _pair_possible(self, cp: Any, eligible: np.ndarray) -> bool:
+        """Quick test before the pairing: may any wheel's two least-gap minima form a pair
+        (both within the window, far enough apart, contact angles different enough)? The
+        angles from a table of the wheel profile's slope angle atan ρ'(w), made once: the two
+        points of one wheel share its roll, so their contact angles differ by the difference of
+        the profile angles."""
+        cw, cg = cp.candidate_w, cp.candidate_gap
+        win = _sc.SECOND_CONTACT_WINDOW
+        ok = eligible & (cg[:, 1] <= win) & (cg[:, 0] <= win)
+        if not ok.any():
+            return False
+        idx = np.flatnonzero(ok)
+        w0, w1 = cw[idx, 0], cw[idx, 1]
+        far = np.abs(w1 - w0) >= _sc.SECOND_CONTACT_MIN_SEPARATION
+        if not far.any():
+            return False
+        tab = self._slope_table
+        if tab is None:
+            S = self.surfaces
+            grid = S.w_lo[:, None] + (S.w_hi - S.w_lo)[:, None] * np.linspace(0.0, 1.0, 4096)
+            tab = self._slope_table = (np.arctan(S.wheel_fast.eval(grid)[1]), S.w_lo,
+                                       4095.0 / (S.w_hi - S.w_lo))
+        ang, lo, inv = tab
+        # (both candidates are finite where their gaps passed the window test)
+        i0 = np.minimum(np.maximum(((w0 - lo[idx]) * inv[idx]).astype(np.intp), 0), 4095)
+        i1 = np.minimum(np.maximum(((w1 - lo[idx]) * inv[idx]).astype(np.intp), 0), 4095)
+        # 0.8: the table's grid (130 mm / 4096) and the contact angle's deviation from the
+        # profile angle at a point off the exact root leave this much margin
+        da = np.abs(ang[idx, i1] - ang[idx, i0])
+        return bool((far & (da >= 0.8 * _sc.SECOND_CONTACT_MIN_ANGLE)).any())
 
     def _second_rows(self, m: mujoco.MjModel, d: mujoco.MjData, pre: dict) -> dict | None:
         """The second contacts of this step's pairs: points, normals, gaps and rows.
@@ -1652,6 +1711,12 @@ class WheelRailSolver:
         self._lift_lambda = np.zeros(n)
         # the sparse Euler shortcut updates MuJoCo's efc_force in place: restore it per pass
         f0 = self._efc_force0 = d.efc_force[: d.nefc].copy()
+        if m2 == 0 and not (cand & ~act).any():
+            # the common step: every candidate carried last step; done if all still push
+            lam, F, _ = self._solve_system(pre, a0, H, P, h, act, pre["qvel"])
+            if not (act & (lam < 0)).any():
+                return lam, F, act, np.zeros(0), np.zeros(0, dtype=bool)
+            d.efc_force[: d.nefc] = f0
         tested = np.zeros(n + m2, dtype=bool)
         best = None
         for _ in range(LCP_MAX_SOLVES_PER_ROW * (n + m2) + 2):
@@ -1673,6 +1738,12 @@ class WheelRailSolver:
                     None if self._qacc_next_or_none() is None else self._qacc_next.copy(),
                     d.efc_force[: d.nefc].copy())
             pending = np.flatnonzero(cand & ~act & ~tested)
+            if pending.size and self._qacc_next_or_none() is not None:
+                # screen by the solution's own velocity (the Euler shortcut knows its qacc):
+                # only rows whose w = J v⁺ + β g / h comes near 0 get a trial solve
+                screened = self._lcp_screen(pre, sec, pending, h)
+                tested[pending[screened]] = True
+                pending = pending[~screened]
             if pending.size == 0:
                 break
             i = pending[0]
@@ -1700,6 +1771,25 @@ class WheelRailSolver:
             self._qacc_next = qn
         d.efc_force[: d.nefc] = ef
         return lam, F, act[:n], lam2, act[n:]
+
+    def _lcp_screen(self, pre: dict, sec: dict | None, rows: np.ndarray, h: float) -> np.ndarray:
+        """(k,) bool: inactive candidate rows (indices: main rows < n, then second rows) whose
+        w = J v⁺ + β g / h at the current solution's v⁺ ≈ v + h qacc is above
+        :data:`LCP_SCREEN_SPEED`: they stay inactive without a trial solve. (v⁺ leaves out the
+        integrator's implicit damping, O(h² D/M qacc) ≪ the margin for a railway vehicle's
+        suspension.)"""
+        n = self.n
+        v_plus = pre["qvel"] + h * self._qacc_next
+        gap = np.asarray(pre["cp"].gap) * pre["cos_a"]
+        w = np.empty(rows.size)
+        main = rows < n
+        if main.any():
+            i = rows[main]
+            w[main] = pre["Jn_rate"][i] @ v_plus + self.options.beta * gap[i] / h
+        if (~main).any():
+            j = rows[~main] - n
+            w[~main] = sec["J_rate"][j] @ v_plus + self.options.beta * sec["gap"][j] / h
+        return w > LCP_SCREEN_SPEED
 
     def _qacc_next_or_none(self) -> np.ndarray | None:
         return getattr(self, "_qacc_next", None)
