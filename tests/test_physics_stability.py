@@ -28,8 +28,8 @@ def test_linear_critical_speed_matches_wickens():
     """Reference 1: Wickens' large-creep limit V² = (r0 e/λ)(kψ + e² ky)/(I + m e²) = 222.2 m/s
     (../shared/reference/README.md). Reference 2: the eigenvalues of the classical 2-DOF linear
     wheelset with this model's own finite Kalker f11, f22 (k11, k22 at the static load):
-    233.7 m/s. Both to 3 % (issue). dt = 0.1 ms: the Euler step's own numerical damping shifts
-    the 1 ms linearisation by ~2 % (223.5 m/s at 1 ms, 228.0 at 0.1 ms); at 0.1 ms it is ~0.2 %.
+    233.7 m/s. Both to 3 % (issue): 228.5 m/s at dt = 0.1 ms (+2.8 %, −2.2 %); at 1 ms 228.3 m/s
+    (with the β = 1/4 normal rows; with β = 1 it was 223.5, the Euler step's numerical damping).
     The MuJoCo model also has spin creep, gravitational stiffness and the roll/vertical
     coupling that the 2-DOF model lacks."""
     make = _make(1e-4)
@@ -47,10 +47,9 @@ def test_linear_critical_speed_matches_wickens():
 
 
 def test_time_simulation_decays_below_grows_above():
-    """At 0.85 and 1.15 times the (1 ms) linear critical speed 223.5 m/s, a 1 mm lateral offset
-    decays, resp. grows, over 1 s (eigenvalue real parts −4.5 and +3.7 1/s: e^{∓~3} over
-    the 0.75 s between the first and last quarters; the thresholds 0.5 and 1.2 leave margin
-    for the start-up transient)."""
+    """At 190 and 257 m/s (0.83 and 1.13 times the 1 ms linear critical speed, 228.3 m/s), a
+    1 mm lateral offset decays, resp. grows, over 1 s (the thresholds 0.5 and 1.2 of the first
+    quarter's amplitude leave margin for the start-up transient)."""
     amps = {}
     for f in (0.85, 1.15):
         sim = Simulation(MODEL, speed=f * 223.5, dt=1e-3, creep_law="linear")
