@@ -58,7 +58,11 @@ class Simulation:
         condim-1 contacts)
     creep_law : a law of :data:`wheelrail_mj.mechanics.LAWS`
     implicit_creep : linearly implicit creep forces (default); False: explicit
-    on_lift : ``"stop"`` (end the run at a lifting wheel) or ``"release"``
+    on_lift : ``"stop"`` (end the run at a lifting wheel) or ``"release"`` (the wheel flies and
+        lands again: the normal rows are unilateral)
+    two_point : hold a wheel's second gap minimum too where it touches together with the first
+        (tread and flange root/flank, ``wheelrail_mj.second_contact``); False: one contact point
+        per wheel
     record_every : record every k-th step
     integrator : ``"euler"`` (default: the layer is exact for it), ``"implicitfast"``,
         ``"implicit"`` or None for the model's own
@@ -85,6 +89,7 @@ class Simulation:
         integrator: str | None = "euler",
         settle: bool = True,
         flange: bool = True,
+        two_point: bool = True,
         callbacks: list | None = None,
         drive: bool = True,
         fast: bool = True,
@@ -114,7 +119,7 @@ class Simulation:
             self.model.opt.integrator = _INTEGRATORS[key]
         self.options = SolverOptions(normal=normal, creep_law=creep_law,
                                      implicit_creep=implicit_creep, on_lift=on_lift, flange=flange,
-                                     fast=fast)
+                                     two_point=two_point, fast=fast)
         self.solver = WheelRailSolver(vehicle, self.options)
         self.data = mujoco.MjData(self.model)
         self.record_every = int(record_every)

@@ -29,6 +29,8 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--law", default="shen-hedrick-elkins", help="creep law")
     p.add_argument("--explicit-creep", action="store_true", help="explicit creep forces")
     p.add_argument("--on-lift", choices=("stop", "release"), default="stop")
+    p.add_argument("--single-point", action="store_true",
+                   help="one contact point per wheel (no two-point tread + flange contact)")
     p.add_argument("--lateral", type=float, default=0.0,
                    help="initial lateral offset [m] of the vehicle's root (a perturbation)")
     p.add_argument("--record-every", type=int, default=1)
@@ -53,7 +55,8 @@ def run(args: argparse.Namespace) -> int:
         raise CommandError(f"--law {args.law!r}: choose one of {', '.join(LAWS)}")
     sim = Simulation(path, layout=args.track, speed=args.speed, dt=args.dt, normal=args.normal,
                      creep_law=args.law, implicit_creep=not args.explicit_creep,
-                     on_lift=args.on_lift, record_every=args.record_every)
+                     on_lift=args.on_lift, record_every=args.record_every,
+                     two_point=not getattr(args, "single_point", False))
     if args.lateral:
         _offset_lateral(sim, args.lateral)
     out = Path(args.out)
