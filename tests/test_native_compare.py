@@ -174,36 +174,32 @@ def test_suspended_wheelset_modes_agree_below_critical_speed():
     assert ag["lateral_diff"] < 1e-2, ag
 
 
-def test_tramway_curve_entry_modes_agree_until_two_point_contact():
+def test_tramway_curve_entry_modes_agree():
     """Tramway 2000 entering the R = 30 m curve (an 11 m straight: the front wheels, 10.3 m
     ahead of the centre, start on it; the B4x4 bogie reaches the transition at 2 s), 3 s,
-    equality against injected contact. Until the conventional (B4x4) bogie's
-    leading outer wheel reaches the flange root, every wheel has one contact and the two modes
-    are the same discretisation of the same unilateral problem (β = 1/4 is the contact mode's
-    solref (2h, 1)): normal forces to the issue's 0.1 % of the static load, mean and RMS.
-    Then tread and root carry together (two-point contact, wheelrail_mj/second_contact.py);
-    the lateral motion still agrees to the issue's 1 %. The normal loads there are not asserted
-    to 0.1 %: the contact mode computes the creep forces before MuJoCo's final normal solve,
-    so on the step where a tread lifts off while the root takes the load it still carries that
-    tread's creep (docs/compare/reading.md, measured 1–2 % of the static load afterwards)."""
+    equality against injected contact: issue 6's agreement, normal forces to 0.1 % of the static
+    load (per-wheel mean over the run; the RMS over time too until the B4x4's leading outer
+    wheel reaches two-point contact, after which the records of its tread-to-root transfers
+    differ for a step or two) and lateral motion to 1 %. The two-point contact does engage:
+    the flange-side normal force of a B4x4 wheel is positive at the end (it is part of the
+    wheel's normal load in compare.py). Measured: mean 2e-5, lateral 3e-4."""
     track = "straight L=11; transition L=15 R=30; curve L=60 R=30"
     _, series = compare.compare_series(
         REPO / "models" / "tramway2000" / "scene.xml", modes=("equality", "contact"),
         track=track, duration=3.0, lateral=0.0, on_lift="release", verbose=False)
     eq, ct = series["equality"], series["contact"]
-    # the two-point contact does engage on the B4x4's wheels (no fixed flange point): its
-    # onset ends the single-contact comparison
     t = np.asarray(eq["time"])
     assert t[-1] > 2.99
     names = load_vehicle(REPO / "models" / "tramway2000" / "scene.xml").names
     b4x4 = [k for k, nm in enumerate(names) if nm.startswith("middle_")]
     second = (np.asarray(eq["flange_force"])[:, b4x4] > 0).any(axis=1)
     assert second.any() and second[-1]
-    T_TWO_POINT = t[np.argmax(second)] - 0.01  # the records before its first step
-    single = {k: {**s, **{f: np.asarray(s[f])[t < T_TWO_POINT] for f in
+    t_two_point = t[np.argmax(second)] - 0.01
+    single = {k: {**s, **{f: np.asarray(s[f])[t < t_two_point] for f in
                           ("time", "normal_force", "lateral_displacement")}}
               for k, s in series.items()}
-    ag = compare.agreement(single["contact"], single["equality"])
-    assert ag["normal_mean_diff"] < 1e-3 and ag["normal_rms_diff"] < 1e-3, ag
-    ag_all = compare.agreement(ct, eq)
-    assert ag_all["lateral_diff"] < 1e-2, ag_all
+    ag1 = compare.agreement(single["contact"], single["equality"])
+    assert ag1["normal_mean_diff"] < 1e-3 and ag1["normal_rms_diff"] < 1e-3, ag1
+    ag = compare.agreement(ct, eq)
+    assert ag["normal_mean_diff"] < 1e-3, ag
+    assert ag["lateral_diff"] < 1e-2, ag

@@ -94,8 +94,12 @@ it starts.
 Normal mode ``"contact"``: the same contacts are injected as MuJoCo condim-1 contacts
 (``mj_addContact`` after MuJoCo's collision, then ``mj_makeConstraint``, ``mj_island``,
 ``mj_projectConstraint``, ``mj_referenceConstraint``) and MuJoCo's solver finds the normal
-forces (unilateral, soft with ``solref = (2 h, 1)``, ``solimp ≈ 0.9999``); creep stays implicit
-in this loop with the injected rows inside H.
+forces (unilateral, soft with ``solref = (2 h, 1)``, ``solimp ≈ 0.9999``). The implicit creep
+forces need the end-of-step velocity, i.e. which contacts carry: they come from this loop's
+joint solve of the same rows (before the contacts are injected; MuJoCo's pre-creep solve leaves
+a flange that only the lateral creep presses inactive, and a creep solve with MuJoCo's rows in
+H then missed it by 5–13 mm/s of creep velocity on the B4x4 in a 30 m curve), and MuJoCo's
+solver then finds the normal forces with them present.
 
 Flange contact (§1.4.3). Where the wheel annotation gives ``flange=``, the seed's second
 contact: the *fixed* flange position w (contact_at with w fixed, ϑ from 1.9), a laterally
@@ -1345,9 +1349,8 @@ class WheelRailSolver:
 
         ``injected_from``: the contact mode's first injected contact; those MuJoCo's solve
         leaves without force are marked satisfied before H is formed (MuJoCo's soft contact
-        counts a row with a positive distance as quadratic while it carries nothing: left in
-        H it would hold the creep solve at a point not touching; mj_step2 re-solves and sets
-        its own states again)."""
+        counts a row at a positive distance as quadratic while it carries nothing: left in H it
+        would hold the creep solve at a point not touching; mj_step2 sets its own states)."""
         mujoco.mj_fwdActuation(m, d)
         mujoco.mj_fwdAcceleration(m, d)
         # only equality rows: MuJoCo's solve is one exact Newton step on a quadratic; the sparse
@@ -1958,6 +1961,22 @@ class WheelRailSolver:
         # carry); only those the candidate rule lets in (the equality mode's rows)
         inj2 = (np.zeros(0, dtype=bool) if sec is None
                 else self._second_candidates(sec, pre["qvel"], h))
+        # The creep forces are implicit: they need the end-of-step velocity, which depends on
+        # which contacts carry and how much. MuJoCo's own solve can only say that after the
+        # creep forces are known (its pre-creep solve leaves a flange that only the lateral
+        # creep pushes against its rail inactive: the creep solve then misses that constraint,
+        # 5–13 mm/s of creep velocity on the B4x4 in the 30 m curve). So the creep forces come
+        # from the equality mode's joint solve of the same rows (before the contacts are
+        # injected), and MuJoCo's solver then finds the normal forces with them present.
+        Ff, FNf, wf = self._flange(d, pre)
+        self._apply_flange(d, Ff)
+        ft2 = self._apply_second_friction(d, sec)
+        a0e, He, Pe = self._a0_and_maps(m, d, h)
+        candidate = self._contact_candidates(pre, gap, h)
+        cand2 = None if sec is None else self._second_candidates(sec, pre["qvel"], h)
+        _lam, F_joint, active, _lam2, act2 = self._active_set(d, pre, a0e, He, Pe, h, candidate,
+                                                               sec, cand2)
+        self.engaged = active
         first = d.ncon
         pos = pre["Qw"]
         nrm = pre["nw"]
@@ -2004,15 +2023,22 @@ class WheelRailSolver:
         mujoco.mj_projectConstraint(m, d)
         mujoco.mj_referenceConstraint(m, d)
         self._frame_rate_aref(d, pre, first, sec, inj2)
-        Ff, FNf, wf = self._flange(d, pre)
-        self._apply_flange(d, Ff)
-        ft2 = self._apply_second_friction(d, sec)
+        # Where MuJoCo's own pre-creep solve has the same contacts carrying as the joint solve,
+        # its rows in H predict its own final solve exactly: the creep comes from that (a
+        # contact jump then resolves as MuJoCo resolves it; the joint solve's hard rows differ
+        # there by Euler's damping map, 3 % of the lateral motion at 0.3 v_c). Where the sets
+        # differ (a flange only the creep presses), the joint solve's creep forces are used.
         a0, H, P = self._a0_and_maps(m, d, h, injected_from=first)
         N_all = self._contact_normal_forces(d, first)
-        N_now = N_all[: self.n]
-        lam_dummy, F, _ = self._solve_system(pre, a0, H, P, h, np.zeros(self.n, dtype=bool),
-                                             pre["qvel"], fixed_normal=np.maximum(N_now, 1e-9))
+        joint = active if sec is None else np.concatenate([active, act2[inj2]])
+        if np.array_equal(N_all > 0, joint):
+            _l, F, _ = self._solve_system(pre, a0, H, P, h, np.zeros(self.n, dtype=bool),
+                                          pre["qvel"], fixed_normal=np.maximum(N_all[: self.n],
+                                                                               1e-9))
+        else:
+            F = F_joint
         self._apply(d, pre, np.zeros(self.n), F)
+        N_now = np.zeros(self.n)  # MuJoCo's normal forces are read after mj_step2 (step)
         self._contact_first = first
         # the second contacts' records are completed after mj_step2 (step), with MuJoCo's
         # normal forces of the final solve, like the main contacts'
