@@ -95,11 +95,12 @@ Normal mode ``"contact"``: the same contacts are injected as MuJoCo condim-1 con
 (``mj_addContact`` after MuJoCo's collision, then ``mj_makeConstraint``, ``mj_island``,
 ``mj_projectConstraint``, ``mj_referenceConstraint``) and MuJoCo's solver finds the normal
 forces (unilateral, soft with ``solref = (2 h, 1)``, ``solimp ≈ 0.9999``). The implicit creep
-forces need the end-of-step velocity, i.e. which contacts carry: they come from this loop's
-joint solve of the same rows (before the contacts are injected; MuJoCo's pre-creep solve leaves
-a flange that only the lateral creep presses inactive, and a creep solve with MuJoCo's rows in
-H then missed it by 5–13 mm/s of creep velocity on the B4x4 in a 30 m curve), and MuJoCo's
-solver then finds the normal forces with them present.
+forces need the end-of-step velocity, i.e. which contacts carry. Where MuJoCo's pre-creep solve
+has the same contacts carrying as this loop's joint (LCP) solve of the same rows, the creep
+solve uses MuJoCo's rows in H (exact for MuJoCo's final solve with that set); where it does not
+(a flange that only the lateral creep presses is inactive before the creep: the creep solve then
+missed that constraint by 5–13 mm/s of creep velocity on the B4x4 in a 30 m curve), the joint
+solve's creep forces are used. MuJoCo's solver then finds the normal forces with them present.
 
 Flange contact (§1.4.3). Where the wheel annotation gives ``flange=``, the seed's second
 contact: the *fixed* flange position w (contact_at with w fixed, ϑ from 1.9), a laterally
