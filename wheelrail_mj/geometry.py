@@ -654,14 +654,6 @@ def rescue_contact(S: ContactSurfaces, x: np.ndarray, RG: np.ndarray, cp: Contac
     if not fix.any():
         return cp
     out = {}
-    for fld in dataclasses.fields(cp):
-        v = getattr(cp, fld.name)
-        u = getattr(c, fld.name, None)
-        if fld.name in ("candidate_w", "candidate_gap", "n_candidates") or u is None:
-            continue
-        v = np.array(v)
-        v[fix] = np.asarray(u)[fix]
-        out[fld.name] = v
     # the rescued minimum becomes candidate 0; the search's own roots follow it
     cw = np.array(cp.candidate_w)
     cg = np.array(cp.candidate_gap)
@@ -672,6 +664,22 @@ def rescue_contact(S: ContactSurfaces, x: np.ndarray, RG: np.ndarray, cp: Contac
     out["candidate_w"] = cw
     out["candidate_gap"] = cg
     out["n_candidates"] = np.where(fix, np.asarray(cp.n_candidates) + 1, cp.n_candidates)
+    return dataclasses.replace(replace_wheels(cp, c, fix), **out)
+
+
+def replace_wheels(cp: ContactPoint, other: ContactPoint, mask: np.ndarray) -> ContactPoint:
+    """``cp`` with every per-wheel field taken from ``other`` on the wheels of ``mask`` (n,);
+    the search's candidate lists (``candidate_w``, ``candidate_gap``) stay ``cp``'s. For a
+    contact re-evaluated at another circle (``contact_at``) on some wheels."""
+    out = {}
+    for fld in dataclasses.fields(cp):
+        a = getattr(cp, fld.name)
+        b = getattr(other, fld.name, None)
+        if fld.name.startswith("candidate") or b is None or np.ndim(a) == 0:
+            continue
+        a = np.array(a)
+        a[mask] = np.asarray(b)[mask]
+        out[fld.name] = a
     return dataclasses.replace(cp, **out)
 
 

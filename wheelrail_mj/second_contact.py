@@ -26,11 +26,12 @@ candidate rule (the same as for a released main contact).
 
 from __future__ import annotations
 
-import dataclasses
 from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
+
+from wheelrail_mj.mechanics import flange as _flange
 
 # Vertical gap [m] within which a wheel's second gap minimum is paired with its main one: twice
 # the most a step can close (solver.CANDIDATE_GAP_G g h² ≈ 0.1 mm at 1 ms), so a pair forms
@@ -138,38 +139,13 @@ def keep_distinct_angles(pairs: ContactPairs, angle_main: np.ndarray,
                         np.where(keep, pairs.second_w, np.nan), pairs.swapped & keep)
 
 
-def replace_wheels(cp: Any, other: Any, mask: np.ndarray) -> Any:
-    """``cp`` with the per-wheel fields of ``other`` on the wheels of ``mask`` (the search's
-    candidate lists are kept)."""
-    out = {}
-    for f in dataclasses.fields(cp):
-        a = getattr(cp, f.name)
-        b = getattr(other, f.name, None)
-        if f.name.startswith("candidate") or b is None or np.ndim(a) == 0:
-            continue
-        a = np.array(a)
-        a[mask] = np.asarray(b)[mask]
-        out[f.name] = a
-    return dataclasses.replace(cp, **out)
-
-
 def dry_friction(v_material: np.ndarray, normal: np.ndarray, normal_force: np.ndarray,
                  mu: np.ndarray | float, eps: float = FRICTION_SPEED_EPS) -> np.ndarray:
-    """Second-contact tangential force of §1.4.3: μ F_N opposite the sliding velocity.
+    """Second-contact tangential force of §1.4.3: μ F_N opposite the sliding velocity — the
+    law of the fixed-point flange contact (:func:`wheelrail_mj.mechanics.flange.dry_friction`)
+    with this module's regularisation speed.
 
-    Parameters
-    ----------
-    v_material : (m, 3) [m/s] velocity of the wheel's material point at the contact, world
-    normal : (m, 3) unit contact normal (out of the rail), world
-    normal_force : (m,) [N] (≥ 0)
-    mu : friction coefficient, scalar or (m,)
-
-    Returns
-    -------
-    (m, 3) [N] force on the wheel, tangent to the contact plane
+    v_material (m, 3) [m/s] the wheel's material point at the contact, normal (m, 3) unit (out
+    of the rail), normal_force (m,) [N] ≥ 0, mu scalar or (m,); returns (m, 3) [N] on the wheel.
     """
-    vn = (v_material[:, 0] * normal[:, 0] + v_material[:, 1] * normal[:, 1]
-          + v_material[:, 2] * normal[:, 2])
-    vt = v_material - vn[:, None] * normal
-    speed = np.sqrt(vt[:, 0] ** 2 + vt[:, 1] ** 2 + vt[:, 2] ** 2 + eps * eps)
-    return -(np.asarray(mu) * normal_force / speed)[:, None] * vt
+    return _flange.dry_friction(v_material, normal, normal_force, mu, eps)

@@ -124,7 +124,6 @@ distinct body (a C call, ~1 µs).
 
 from __future__ import annotations
 
-import dataclasses
 import math
 from dataclasses import dataclass, field
 from typing import Any
@@ -784,7 +783,7 @@ class WheelRailSolver:
             if rows_m is not None:
                 packed[pairs.swapped] = rows_m[pairs.swapped]
             else:
-                cp = _sc.replace_wheels(cp, fm, pairs.swapped)
+                cp = _geometry_mod.replace_wheels(cp, fm, pairs.swapped)
         return cp
 
     def _pair_possible(self, cp: Any, eligible: np.ndarray) -> bool:
@@ -840,13 +839,6 @@ class WheelRailSolver:
         cos_a = 1.0 / np.sqrt(1.0 + tan_a * tan_a)
         gap = np.asarray(fp.gap)[idx] * cos_a
         m_ = idx.size
-        if getattr(self, "_sc_tree", None) is None:
-            mm = m
-            self._sc_tree = (np.asarray(mm.body_rootid, dtype=np.int64),
-                             np.asarray(mm.body_dofadr, dtype=np.int64),
-                             np.asarray(mm.body_dofnum, dtype=np.int64),
-                             np.asarray(mm.body_parentid, dtype=np.int64),
-                             np.asarray(mm.dof_parentid, dtype=np.int64))
         carrier = np.asarray(self.carrier_body, dtype=np.int64)[idx]
         wheel = np.asarray(self.wheel_body, dtype=np.int64)[idx]
         x_site = np.asarray(d.site_xpos)[np.asarray(self.site_ids)[idx]]
@@ -855,17 +847,14 @@ class WheelRailSolver:
         dirs = np.concatenate([normal, np.tile(np.eye(3), (m_, 1)),
                                np.asarray(self._frame_R)[idx, 0, :]])
         rows = np.zeros((5 * m_, d.qvel.shape[0]))
-        _jit.point_rows_kernel(d.cdof, d.subtree_com, *self._sc_tree, body, pts, dirs,
+        _jit.point_rows_kernel(d.cdof, d.subtree_com, *self._tree, body, pts, dirs,
                                np.zeros(5 * m_, dtype=np.bool_), rows, True)
         qvel = pre["qvel"]
         J = rows[:m_]
         J_rate = J
-        if not self._straight:
-            s = np.asarray(self.s_hint)[idx]
-            ds = FRAME_RATE_DS
-            roll = self.vehicle.track.alignment.roll_at(np.concatenate([s + ds, s - ds]))
-            droll = (roll[:m_] - roll[m_:]) / (2 * ds)
-            if np.any(droll):
+        if self._droll is not None:  # the cant ramp's roll rate at the wheel, from _prepare
+            droll = self._droll[idx]
+            if droll.any():
                 dh_ds = -droll * (Q_loc[:, 1] + tan_a * Q_loc[:, 2])
                 J_rate = J + (dh_ds * cos_a)[:, None] * rows[4 * m_:]
         v_mat = (rows[m_: 4 * m_] @ qvel).reshape(m_, 3)
@@ -901,17 +890,7 @@ class WheelRailSolver:
             return cp
         fp = self.geometry.contact_at(self.surfaces, x_loc, RG_loc,
                                       np.where(bad, cw[rows, k], w))
-        out = {}
-        for f in dataclasses.fields(cp):
-            a = getattr(cp, f.name)
-            b = getattr(fp, f.name, None)
-            if f.name.startswith("candidate") or b is None or np.ndim(a) == 0:
-                out[f.name] = a
-                continue
-            a = np.array(a)
-            a[bad] = np.asarray(b)[bad]
-            out[f.name] = a
-        return dataclasses.replace(cp, **out)
+        return _geometry_mod.replace_wheels(cp, fp, bad)
 
     @staticmethod
     def _to_world_vec(R: np.ndarray, v_loc: np.ndarray) -> np.ndarray:
@@ -1104,6 +1083,7 @@ class WheelRailSolver:
 
     def _prepare(self, m: mujoco.MjModel, d: mujoco.MjData):
         """Geometry, rows, explicit creepages and creep coefficients of all wheels."""
+        self._droll: np.ndarray | None = None  # dφ/ds at each wheel (n,), set where evaluated
         cp, R, origin, x_loc, RG_loc = self._geometry(d)
         if self._fast:
             return self._prepare_fast(m, d, cp, R, origin, x_loc, RG_loc)
@@ -1182,6 +1162,7 @@ class WheelRailSolver:
             if not self.vehicle.track.alignment.roll_into(s2, roll2):
                 roll2[:] = self.vehicle.track.alignment.roll_at(s2)
             droll = (roll2[:n] - roll2[n:]) / (2 * FRAME_RATE_DS)
+            self._droll = droll
             if droll.any():
                 Q_loc = cp.Q
                 dh_ds = -droll * (Q_loc[:, 1] + cp.tan_alpha * Q_loc[:, 2])
@@ -1228,6 +1209,7 @@ class WheelRailSolver:
             ds = FRAME_RATE_DS
             roll = self.vehicle.track.alignment.roll_at(np.concatenate([s + ds, s - ds]))
             droll = (roll[:n] - roll[n:]) / (2 * ds)
+            self._droll = droll
             if np.any(droll):
                 dh_ds = -droll * (Q_loc[:, 1] + np.asarray(cp.tan_alpha) * Q_loc[:, 2])
                 Jn_rate = Jn + (dh_ds * cos_a)[:, None] * rows[5 * n:]
@@ -1320,6 +1302,7 @@ class WheelRailSolver:
         _, _, _, roll = self.vehicle.track.centreline(np.concatenate([s + ds, s - ds]))
         n = s.size
         droll = (roll[:n] - roll[n:]) / (2 * ds)
+        self._droll = droll
         if not np.any(droll):
             return 0.0
         u = np.asarray(cp.Q)  # local coordinates relative to C
@@ -1663,17 +1646,19 @@ class WheelRailSolver:
         candidate = self.engaged.copy()
         released = np.flatnonzero(~self.engaged)
         if released.size:
-            vn = pre["Jn_rate"][released] @ pre["qvel"]  # normal-distance rate [m/s]
-            g_n = gap[released] * pre["cos_a"][released]
-            candidate[released] = (self.options.beta * g_n + h * vn
-                                   <= CANDIDATE_GAP_G * 9.81 * h * h)
+            candidate[released] = self._may_carry(
+                gap[released] * pre["cos_a"][released],
+                pre["Jn_rate"][released] @ pre["qvel"], h)
         return candidate
+
+    def _may_carry(self, gap_n: np.ndarray, rate: np.ndarray, h: float) -> np.ndarray:
+        """The candidate rule of released rows: normal gaps [m] and their rates [m/s]."""
+        return self.options.beta * gap_n + h * rate <= CANDIDATE_GAP_G * 9.81 * h * h
 
     def _second_candidates(self, sec: dict, qvel: np.ndarray, h: float) -> np.ndarray:
         """Second contacts whose row may be active at the end of the step (the rule of
         :meth:`_contact_candidates`)."""
-        vn = sec["J_rate"] @ qvel
-        return self.options.beta * sec["gap"] + h * vn <= CANDIDATE_GAP_G * 9.81 * h * h
+        return self._may_carry(sec["gap"], sec["J_rate"] @ qvel, h)
 
     @staticmethod
     def _extra_rows(sec: dict, active2: np.ndarray) -> tuple | None:

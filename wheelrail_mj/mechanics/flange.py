@@ -95,12 +95,22 @@ def flange_force(
     if (mu < 0.0).any():
         raise ValueError("flange_force: friction coefficient 'mu' must be ≥ 0")
     fn = np.where(d > 0.0, np.maximum(k_rail * d + c_rail * dd, 0.0), 0.0)
+    ft = dry_friction(v, n, fn, mu, v_slip_reg)
+    return FlangeForce(force=fn[:, None] * n + ft, normal_force=fn, tangent_force=ft)
+
+
+def dry_friction(v_material: np.ndarray, normal: np.ndarray, normal_force: np.ndarray,
+                 mu: np.ndarray | float, v_slip_reg: float = V_SLIP_REG) -> np.ndarray:
+    """The flange contact's tangent force of §1.4.3, FT = −μ FN v_t / sqrt(|v_t|² + v_reg²).
+
+    v_material (m, 3) [m/s], normal (m, 3) unit, normal_force (m,) [N] ≥ 0, mu scalar or (m,);
+    returns (m, 3) [N] (no input checks: :func:`flange_force` and the solver check theirs)."""
+    v, n = v_material, normal
     vn = v[:, 0] * n[:, 0] + v[:, 1] * n[:, 1] + v[:, 2] * n[:, 2]
     vt = v - vn[:, None] * n
     vt2 = vt[:, 0] ** 2 + vt[:, 1] ** 2 + vt[:, 2] ** 2
-    scale = -mu * fn / np.sqrt(vt2 + v_slip_reg * v_slip_reg)
-    ft = scale[:, None] * vt
-    return FlangeForce(force=fn[:, None] * n + ft, normal_force=fn, tangent_force=ft)
+    scale = -np.asarray(mu) * normal_force / np.sqrt(vt2 + v_slip_reg * v_slip_reg)
+    return scale[:, None] * vt
 
 
 def y_over_q(lateral_force: np.ndarray, vertical_force: np.ndarray) -> np.ndarray:
