@@ -84,7 +84,7 @@ def point_rows_kernel(cdof, subtree_com, body_rootid, body_dofadr, body_dofnum, 
 @_jit
 def solve_system_kernel(M, nefc, sparse, rownnz, rowadr, colind, efc_J, efc_D, efc_state,
                         quadratic, damping, use_damping, h, a0, qvel, Jall, Jrow, kn, b_normal,
-                        E, implicit, Jc_qvel, theta_min):
+                        E, implicit, Jc_qvel, theta_min, stiffness_out):
     """λ of the engaged wheels and the creep forces of all wheels (see
     ``WheelRailSolver._solve_system``, whose equations this is).
 
@@ -175,6 +175,7 @@ def solve_system_kernel(M, nefc, sparse, rownnz, rowadr, colind, efc_J, efc_D, e
         if x > 0.0 and 1.0 - 1.0 / x > th:
             th = 1.0 - 1.0 / x
         theta[w] = min(th, 1.0)
+        stiffness_out[w] = x
     for w in range(n):
         th = theta[w]
         for p in range(3):

@@ -175,7 +175,7 @@ def solve_system_sparse(LD, LDinv, Mvals, rownnz, rowadr, colind, dof_parent, do
                         Rsrc, r_idx,
                         row_body, chain_adr, chain_len, chain_dofs, kn, b_normal, E, implicit,
                         Jc_qvel, theta_min, want_dqacc, efc_force, solve_a0, qacc_smooth,
-                        efc_aref):
+                        efc_aref, stiffness_out):
     """[λ (kn); F (3n)]: the equations of ``solve_system_kernel`` (:mod:`_solver_jit`) with the
     Woodbury form of H⁻¹ over MuJoCo's sparse factor (module docstring).
 
@@ -551,6 +551,7 @@ def solve_system_sparse(LD, LDinv, Mvals, rownnz, rowadr, colind, dof_parent, do
             if p == 2:
                 th = theta_min
                 xm = theta[first]
+                stiffness_out[wh] = xm
                 if xm > 0.0 and 1.0 - 1.0 / xm > th:
                     th = 1.0 - 1.0 / xm
                 th = min(th, 1.0)

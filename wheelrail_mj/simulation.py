@@ -63,6 +63,10 @@ class Simulation:
     two_point : hold a wheel's second gap minimum too where it touches together with the first
         (tread and flange root/flank, ``wheelrail_mj.second_contact``); False: one contact point
         per wheel
+    jump_correction : add the impulse a single contact point's jump within a step misses
+        (``wheelrail_mj.contact_jump``; equality mode): the hunting cycle of S1002/UIC60 at
+        1 ms then agrees with 0.1 ms to < 1 % at 50–70 m/s; off by default (a decaying 30 m/s
+        transient at 1 ms is worse with it)
     record_every : record every k-th step
     integrator : ``"euler"`` (default: the layer is exact for it), ``"implicitfast"``,
         ``"implicit"`` or None for the model's own
@@ -90,6 +94,7 @@ class Simulation:
         settle: bool = True,
         flange: bool = True,
         two_point: bool = True,
+        jump_correction: bool = False,
         callbacks: list | None = None,
         drive: bool = True,
         fast: bool = True,
@@ -119,7 +124,8 @@ class Simulation:
             self.model.opt.integrator = _INTEGRATORS[key]
         self.options = SolverOptions(normal=normal, creep_law=creep_law,
                                      implicit_creep=implicit_creep, on_lift=on_lift, flange=flange,
-                                     two_point=two_point, fast=fast)
+                                     two_point=two_point, jump_correction=jump_correction,
+                                     fast=fast)
         self.solver = WheelRailSolver(vehicle, self.options)
         self.data = mujoco.MjData(self.model)
         self.record_every = int(record_every)

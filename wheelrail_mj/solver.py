@@ -82,10 +82,14 @@ Shen–Hedrick–Elkins law (1, 0.9, 0.8, 0.7, 0.6, 0.5, 0.4 ms: 0.874, 0.867, 0
 did not help: switching the step size of a leapfrog shifts its half-step velocities by a h/2,
 itself an O(h) error at every switch. The mechanism is frequency locking: the cycle's period
 locks to a whole number of steps (1 ms: 96 steps at 59.8–59.9 m/s, 97 at 60.1–60.2 m/s, the
-amplitude jumping 4 % between them, 0.8976 → 0.9343 mm). A blend of the jump step's kick by the
-jump time within the step (φ of the old contact's generalised force, 1 − φ of the new creep, t*
-from the two minima's gap difference) unlocked 0.2 ms and cut the SHE 1 ms error to 1.5 %, but
-made a decaying 30 m/s transient worse (8.2 % against 2.8 % of its amplitude): not kept.
+amplitude jumping 4 % between them, 0.8976 → 0.9343 mm). ``jump_correction=True``
+(:mod:`wheelrail_mj.contact_jump`) adds the impulse the kicks around a jump miss, (1/2 − φ) h of
+the normal force's jump and of the creep rows' forcing jump, in the next step: the 1 ms cycle
+then agrees with 0.1 ms to 0.4 % / 0.1 % at 55 m/s (3.9 % without), 0.4 % at 60, < 0.8 % at 50,
+65, 70 m/s, and 1 ms transients at 45–60 m/s improve (linear law, 45 m/s: 7.3 % → 1.1 %);
+it is off by default because where the creep is stiff (30 m/s at 1 ms, h/τ ≈ 1.7–3 with the
+contact) a decaying transient gets worse (Shen–Hedrick–Elkins: 2.8 % → 4.9 %; the
+correction is only applied where h/τ ≤ 2 on both sides of the jump).
 
 MuJoCo's solver tolerance is rescaled to the armature-free inertia
 (:func:`armature_free_tolerance`): a driven frame's 1e12 armature otherwise stops Newton before
@@ -133,6 +137,7 @@ import numpy as np
 
 from wheelrail_mj import _solver_jit as _jit
 from wheelrail_mj import _solver_sparse as _sp
+from wheelrail_mj import contact_jump as _cj
 from wheelrail_mj import geometry as _geometry_mod
 from wheelrail_mj import second_contact as _sc
 
@@ -185,6 +190,11 @@ _MIN_NORMAL_FOR_HERTZ = 1.0
 # the mid-step velocity of the leapfrog view (second order); creep_theta raises it to 1 − 1/x on
 # a creep mode stiffer than x = h/τ = 2 so that mode decays monotonically (L-stable limit).
 CREEP_THETA_MIN = 0.5
+# The contact-jump kick correction (contact_jump.py) is applied where the jumping wheel's creep
+# rows are trapezoidal on both sides of the jump: the Gershgorin bound x of its stiffest creep
+# mode h/τ at most 2, creep_theta's own limit for θ = 1/2 (beyond it θ rises, and with it the
+# correction, derived for one θ, was measured worse than none: contact_jump module docstring).
+JUMP_CORRECTION_MAX_STIFFNESS = 2.0
 _CREEP_THETA = {"trapezoidal": CREEP_THETA_MIN, "backward-euler": 1.0}
 
 _QUADRATIC = int(mujoco.mjtConstraintState.mjCNSTRSTATE_QUADRATIC)
@@ -361,6 +371,10 @@ class SolverOptions:
     # two-point contact: a wheel's second gap minimum within SECOND_CONTACT_WINDOW as a second
     # unilateral normal row (wheelrail_mj/second_contact.py); False: one point per wheel
     two_point: bool = True
+    # kick correction of single-point contact jumps within a step (wheelrail_mj/contact_jump.py;
+    # equality mode): second-order jump timing for hunting at 1 ms (off by default: it makes a
+    # 30 m/s decaying transient at 1 ms worse, see the module)
+    jump_correction: bool = False
     beta: float = BAUMGARTE_BETA
     # fast=True: the compiled kernels of wheelrail_mj._solver_jit (same equations, round-off
     # differences); fast=False: the straightforward numpy path, kept as the reference.
@@ -511,6 +525,12 @@ class WheelRailSolver:
         # linearisation (analysis/stability.py): keep λ_prev (Hertz) and the engaged set fixed
         self.frozen = False
         self._qvel_prev: np.ndarray | None = None
+        self._jump_prev: tuple | None = None  # contact_jump: last step's minima and wrench
+        self._jump_kick: np.ndarray | None = None
+        self._jump_rows: np.ndarray | None = None  # last step's creep rows J_t (n, 3, nv)
+        # h/τ of each wheel's stiffest creep mode in the last solve (creep_theta's Gershgorin
+        # bound x; the jump correction's validity)
+        self._creep_stiffness = np.zeros(n)
 
     def _hertz_load(self) -> np.ndarray:
         """Normal force (n,) [N] for this step's Hertz ellipse: the previous step's λ (seed
@@ -1497,6 +1517,8 @@ class WheelRailSolver:
         if self.options.implicit_creep:
             # θ-method on the creep rows (module docstring): F = −E J_t (θ v⁺ + (1 − θ) v)
             theta = creep_theta(Ebd @ JG[kn:, kn:], self._theta_min)
+            self._creep_stiffness[:] = np.abs(Ebd @ JG[kn:, kn:]).sum(axis=1).reshape(-1, 3).max(
+                axis=1)
             A[kn:] = Ebd @ (theta[:, None] * JG[kn:])
             A[kn:, kn:] += np.eye(3 * n)
             Jq = Jc.reshape(3 * n, nv) @ qvel
@@ -1563,7 +1585,7 @@ class WheelRailSolver:
                 a0, qvel, f_src, f_idx, r_src, r_idx[: f_idx.size], row_body,
                 *self._chains, kn, b_normal, E,
                 bool(self.options.implicit_creep), pre["Jc_qvel"], self._theta_min, short,
-                d.efc_force, self._solve_a0, d.qacc_smooth, d.efc_aref)
+                d.efc_force, self._solve_a0, d.qacc_smooth, d.efc_aref, self._creep_stiffness)
             if self._solve_a0:
                 d.efc_state[:nefc] = _QUADRATIC
             self._qacc_next = (dq if self._solve_a0 else a0 + dq) if short else None
@@ -1579,7 +1601,8 @@ class WheelRailSolver:
             M.copy(), nefc, self._sparse, d.efc_J_rownnz, d.efc_J_rowadr, d.efc_J_colind,
             d.efc_J, d.efc_D, d.efc_state, _QUADRATIC, self._damping, bool(use_damping),
             float(h), a0, qvel, Jall, Jrow, kn, b_normal, E,
-            bool(self.options.implicit_creep), pre["Jc_qvel"], self._theta_min)
+            bool(self.options.implicit_creep), pre["Jc_qvel"], self._theta_min,
+            self._creep_stiffness)
         lam = np.zeros(n)
         lam[idx_n] = sol[: idx_n.size]
         return lam, sol[kn:].reshape(n, 3), sol[idx_n.size: kn]
@@ -1594,6 +1617,7 @@ class WheelRailSolver:
         self._apply_flange(d, Ff)
         sec = self._second_rows(m, d, pre)
         ft2 = self._apply_second_friction(d, sec)
+        self._apply_jump_kick(d)
         a0, H, P = self._a0_and_maps(m, d, h)
         candidate = self._contact_candidates(pre, gap, h)
         cand2 = None if sec is None else self._second_candidates(sec, pre["qvel"], h)
@@ -1633,10 +1657,69 @@ class WheelRailSolver:
             w_check[sec["wheel"][active2]] = sec["w"][active2]
         self._check_derail(d, gap, w_check)
         self._apply(d, pre, lam, F)
+        self._track_jumps(d, pre, np.where(active, lam, 0.0), F, sec)
         Ff, FNf, wf = self._apply_second(d, sec, lam2, ft2, Ff, FNf, wf)
         if not self.frozen:
             self.normal_prev = np.where(self.engaged, lam, 0.0)
         return self._record(pre, lam, F, Ff, FNf, wf, lifting, gap)
+
+    def _apply_jump_kick(self, d: mujoco.MjData) -> None:
+        """Add the impulse the kicks around last step's contact jumps missed
+        (:mod:`wheelrail_mj.contact_jump`) as this step's force on those wheels."""
+        kick = self._jump_kick
+        self._jump_kick = None
+        if kick is None or self.frozen or not self.options.jump_correction:
+            return
+        np.add.at(d.xfrc_applied, self.wheel_body, kick)
+
+    def _track_jumps(self, d: mujoco.MjData, pre: dict, lam: np.ndarray, F: np.ndarray,
+                     sec: dict | None) -> None:
+        """Find the wheels whose single contact point jumped since the last step, and the
+        kick correction of the next step (:func:`wheelrail_mj.contact_jump.kick_correction`)."""
+        if self.frozen or not self.options.jump_correction:
+            return
+        cp = pre["cp"]
+        held = np.zeros(self.n, dtype=bool)
+        if sec is not None:
+            held[sec["wheel"]] = True
+        Jc = pre["Jc"]
+        wheel_com = np.asarray(d.xipos)[self.wheel_body]
+        normal_wrench = _cj.contact_wrenches(lam, np.zeros((self.n, 3)), pre["nw"], pre["Tw"],
+                                             pre["Qw"], wheel_com)[0]
+        prev = self._jump_prev
+        buf = self._jump_rows
+        if buf is None or buf.shape != Jc.shape:
+            buf = self._jump_rows = np.empty(Jc.shape)
+            prev = None
+        Jc_prev = None if prev is None else buf.copy()
+        buf[...] = Jc  # a view of the reused row buffer on the fast path
+        self._jump_prev = (np.array(cp.w), np.array(cp.candidate_w), np.array(cp.candidate_gap),
+                           normal_wrench, held, self._creep_stiffness.copy())
+        if prev is None:
+            return
+        phi = _cj.jump_phase(prev[0], prev[1], prev[2], cp.w, cp.candidate_w, cp.candidate_gap,
+                             held=held | prev[4])
+        # only where the creep rows are trapezoidal on both sides (JUMP_CORRECTION_MAX_STIFFNESS)
+        theta = np.full(self.n, CREEP_THETA_MIN)
+        stiff = np.maximum(self._creep_stiffness, prev[5])
+        ok = np.isfinite(phi) & (lam > 0) & (stiff <= JUMP_CORRECTION_MAX_STIFFNESS)
+        if not self.options.implicit_creep:
+            ok[:] = False
+        jumped = np.flatnonzero(ok)
+        if jumped.size == 0:
+            return
+        # the creep rows' forcing jump, at one velocity: −E (J_new − J_old) v, E = ε C / V
+        qvel = pre["qvel"]
+        dv = np.einsum("nkv,v->nk", Jc[jumped] - Jc_prev[jumped], qvel)
+        gain = pre["eps"][jumped] / pre["speed"][jumped]
+        forcing = np.zeros((self.n, 3))
+        forcing[jumped] = -gain[:, None] * np.einsum("nij,nj->ni", pre["C"][jumped], dv)
+        creep_wrench = _cj.contact_wrenches(np.zeros(self.n), forcing, pre["nw"], pre["Tw"],
+                                            pre["Qw"], wheel_com)[1]
+        only = np.full(self.n, np.nan)
+        only[jumped] = phi[jumped]
+        self._jump_kick = _cj.kick_correction(only, theta, normal_wrench - prev[3],
+                                              creep_wrench)
 
     def _contact_candidates(self, pre: dict, gap: np.ndarray, h: float) -> np.ndarray:
         """Wheels whose main normal row may be active at the end of this step: the engaged
