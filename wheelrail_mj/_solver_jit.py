@@ -600,3 +600,224 @@ def derail_flags_kernel(w, gap, side, tip, engaged, lift_gap, climbed, lifted):
         if c or lf:
             count += 1
     return count
+
+
+# ---------------------------------------------------------------------------------------------
+# Issue 7, third round: the per-step bookkeeping that was still numpy glue (the two-point
+# pairing test, the solve's inputs, the second contacts' rows and forces), one compiled call
+# each. Same equations as the numpy code they replace (tests/test_perf_kernels2.py).
+
+
+@_jit
+def pair_possible_kernel(cw, cg, eligible, ang, lo, inv, window, min_sep, min_angle):
+    """:meth:`WheelRailSolver._pair_possible` in one pass: may any eligible wheel's two
+    least-gap candidates form a pair (both gaps ≤ ``window`` [m], ≥ ``min_sep`` [m] apart,
+    profile slope angles from the table ``ang`` (n, nt) [rad] differing by ≥ ``min_angle``)?
+
+    cw, cg : (n, K) candidate w [m] and gaps [m], sorted by gap; eligible : (n,) bool;
+    lo, inv : (n,) the table's first w [m] and 1 / its step [1/m]."""
+    n = cw.shape[0]
+    if cw.shape[1] < 2:
+        return False
+    top = ang.shape[1] - 1
+    for i in range(n):
+        if not (eligible[i] and cg[i, 1] <= window and cg[i, 0] <= window):
+            continue
+        w0 = cw[i, 0]
+        w1 = cw[i, 1]
+        if not abs(w1 - w0) >= min_sep:
+            continue
+        # int() truncates toward zero like numpy's astype(intp)
+        i0 = min(max(int((w0 - lo[i]) * inv[i]), 0), top)
+        i1 = min(max(int((w1 - lo[i]) * inv[i]), 0), top)
+        if abs(ang[i, i1] - ang[i, i0]) >= min_angle:
+            return True
+    return False
+
+
+@_jit
+def solve_inputs_kernel(in_contact, creep, eps, speed, C, gap, cos_a, idx_n, gap_extra, beta,
+                        h, E, b_normal):
+    """The layer system's creep gains ``E_i = ε_i C_i / V_i`` (zero off contact or without
+    creep) into E (n, 3, 3), and the normal rows' right-hand side ``−β g / h`` into b_normal
+    (kn,): the main rows ``idx_n`` (normal gap h1 cos α) then the extra rows' ``gap_extra``."""
+    n = eps.shape[0]
+    for i in range(n):
+        g = eps[i] / speed[i] if (in_contact[i] and creep) else 0.0
+        for a in range(3):
+            for b in range(3):
+                E[i, a, b] = C[i, a, b] * g
+    k = idx_n.shape[0]
+    for r in range(k):
+        i = idx_n[r]
+        b_normal[r] = -beta * (gap[i] * cos_a[i]) / h
+    for r in range(gap_extra.shape[0]):
+        b_normal[k + r] = -beta * gap_extra[r] / h
+
+
+@_jit
+def pair_contacts_kernel(cw, cg, w, eligible, has_prev, prev_main, prev_second, window,
+                         min_sep, main_w, second_w, swapped):
+    """:func:`wheelrail_mj.second_contact.pair_contacts` written out per wheel (same rules:
+    the main contact nearest last step's main w, the second nearest last step's second w or
+    the least-gap other candidate; a pair needs both gaps ≤ ``window`` and ≥ ``min_sep``
+    apart). Outputs main_w, second_w (NaN: unpaired), swapped (n,)."""
+    n, K = cw.shape
+    for i in range(n):
+        im = 0
+        is_ = 1
+        if K < 2:
+            main_w[i] = w[i]
+            second_w[i] = np.nan
+            swapped[i] = False
+            continue
+        if has_prev:
+            track = eligible[i] and np.isfinite(prev_main[i])
+            if track:
+                best = np.inf
+                im = 0
+                for c in range(K):
+                    dv = abs(cw[i, c] - prev_main[i]) if np.isfinite(cw[i, c]) else np.inf
+                    if dv < best:
+                        best = dv
+                        im = c
+            else:
+                im = 0
+            if track and np.isfinite(prev_second[i]):
+                best = np.inf
+                is_ = 0
+                for c in range(K):
+                    if c == im or not np.isfinite(cw[i, c]):
+                        continue
+                    dv = abs(cw[i, c] - prev_second[i])
+                    if dv < best:
+                        best = dv
+                        is_ = c
+            else:
+                is_ = 1 if im == 0 else 0
+        wm = cw[i, im]
+        ws = cw[i, is_]
+        gm = cg[i, im]
+        gs = cg[i, is_]
+        pair = (eligible[i] and np.isfinite(ws) and np.isfinite(gs) and np.isfinite(gm)
+                and max(gm, gs) <= window and abs(ws - wm) >= min_sep)
+        main_w[i] = wm if pair else w[i]
+        second_w[i] = ws if pair else np.nan
+        swapped[i] = pair and im != 0
+
+
+@_jit
+def second_rows_kernel(fp, idx, R, origin, carrier, wheel, x_site, frame_R, cdof, subtree_com,
+                       body_rootid, body_dofadr, body_dofnum, body_parentid, dof_parentid, qvel,
+                       droll, use_droll, Q, normal, gap, J, J_rate, v_mat):
+    """:meth:`WheelRailSolver._second_rows` on the packed rows ``fp`` (n, N_OUT) of the second
+    contacts (contact_at at their w): for the m paired wheels ``idx`` the world point Q (m, 3),
+    normal (m, 3), normal gap h1 cos α (m,), the normal rows J (m, nv) (1.14–1.15), J_rate (m,
+    nv) with the track frame's roll rate (``droll`` (n,) dφ/ds, where ``use_droll``) and the
+    wheel's material point velocity v_mat (m, 3) at Q. Returns whether J_rate differs from J
+    (else J_rate is left unwritten)."""
+    m = idx.shape[0]
+    nv = qvel.shape[0]
+    body = np.empty(5 * m, dtype=np.int64)
+    pts = np.empty((5 * m, 3))
+    dirs = np.zeros((5 * m, 3))
+    rot = np.zeros(5 * m, dtype=np.bool_)
+    coef = np.zeros(m)
+    any_rate = False
+    for k in range(m):
+        i = idx[k]
+        for c in range(3):
+            q = origin[i, c]
+            nn = 0.0
+            for j in range(3):
+                q += fp[i, _O_Q + j] * R[i, j, c]
+                nn += fp[i, _O_R + 6 + j] * R[i, j, c]
+            Q[k, c] = q
+            normal[k, c] = nn
+        ta = fp[i, _O_TANA]
+        ca = 1.0 / np.sqrt(1.0 + ta * ta)
+        gap[k] = fp[i, _O_GAP] * ca
+        body[k] = carrier[i]
+        body[4 * m + k] = carrier[i]
+        for c in range(3):
+            pts[k, c] = Q[k, c]
+            dirs[k, c] = normal[k, c]
+            pts[4 * m + k, c] = x_site[i, c]
+            dirs[4 * m + k, c] = frame_R[i, 0, c]
+        for a in range(3):
+            r = m + 3 * k + a
+            body[r] = wheel[i]
+            for c in range(3):
+                pts[r, c] = Q[k, c]
+            dirs[r, a] = 1.0
+        if use_droll and droll[i] != 0.0:
+            any_rate = True
+            coef[k] = -droll[i] * (fp[i, _O_Q + 1] + ta * fp[i, _O_Q + 2]) * ca
+    rows = np.zeros((5 * m, nv))
+    point_rows_kernel(cdof, subtree_com, body_rootid, body_dofadr, body_dofnum, body_parentid,
+                      dof_parentid, body, pts, dirs, rot, rows, False)
+    for k in range(m):
+        for j in range(nv):
+            J[k, j] = rows[k, j]
+        if any_rate:
+            for j in range(nv):
+                J_rate[k, j] = rows[k, j] + coef[k] * rows[4 * m + k, j]
+        for a in range(3):
+            acc = 0.0
+            for j in range(nv):
+                acc += rows[m + 3 * k + a, j] * qvel[j]
+            v_mat[k, a] = acc
+    return any_rate
+
+
+@_jit
+def second_friction_kernel(xfrc, wheel_body, Q, xipos, v_mat, normal, prev, mu, eps, ft):
+    """The second contacts' dry friction (:func:`wheelrail_mj.mechanics.flange.dry_friction`,
+    §1.4.3): ft (m, 3) = −μ N_prev v_t / sqrt(|v_t|² + eps²), added at Q on the wheel bodies to
+    ``xfrc_applied``. Returns whether any N_prev > 0 (else nothing is added, ft is zero)."""
+    m = prev.shape[0]
+    anyp = False
+    for k in range(m):
+        if prev[k] > 0.0:
+            anyp = True
+    if not anyp:
+        for k in range(m):
+            for c in range(3):
+                ft[k, c] = 0.0
+        return False
+    for k in range(m):
+        vn = v_mat[k, 0] * normal[k, 0] + v_mat[k, 1] * normal[k, 1] + v_mat[k, 2] * normal[k, 2]
+        tx = v_mat[k, 0] - vn * normal[k, 0]
+        ty = v_mat[k, 1] - vn * normal[k, 1]
+        tz = v_mat[k, 2] - vn * normal[k, 2]
+        s = -mu[k] * prev[k] / np.sqrt(tx * tx + ty * ty + tz * tz + eps * eps)
+        ft[k, 0] = s * tx
+        ft[k, 1] = s * ty
+        ft[k, 2] = s * tz
+    _add_point_forces(xfrc, wheel_body, Q, xipos, ft)
+    return True
+
+
+@_jit
+def _add_point_forces(xfrc, body, Q, xipos, F):
+    for k in range(body.shape[0]):
+        b = body[k]
+        rx = Q[k, 0] - xipos[b, 0]
+        ry = Q[k, 1] - xipos[b, 1]
+        rz = Q[k, 2] - xipos[b, 2]
+        xfrc[b, 0] += F[k, 0]
+        xfrc[b, 1] += F[k, 1]
+        xfrc[b, 2] += F[k, 2]
+        xfrc[b, 3] += ry * F[k, 2] - rz * F[k, 1]
+        xfrc[b, 4] += rz * F[k, 0] - rx * F[k, 2]
+        xfrc[b, 5] += rx * F[k, 1] - ry * F[k, 0]
+
+
+@_jit
+def second_normal_kernel(xfrc, carrier, Q, xipos, lam, normal, fN):
+    """The second contacts' normal forces fN = λ₂ n (m, 3) at Q on the carriers, added to
+    ``xfrc_applied``."""
+    for k in range(lam.shape[0]):
+        for c in range(3):
+            fN[k, c] = lam[k] * normal[k, c]
+    _add_point_forces(xfrc, carrier, Q, xipos, fN)

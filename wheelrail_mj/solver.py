@@ -746,7 +746,8 @@ class WheelRailSolver:
                                   and not self._pair_possible(cp, eligible)):
             self._pairs_prev = None
             return cp
-        pairs = _sc.pair_contacts(cp, eligible, self._pairs_prev)
+        pairs = (self._pair_contacts_fast(cp, eligible) if self._fast
+                 else _sc.pair_contacts(cp, eligible, self._pairs_prev))
         rows_m = None
         if pairs.has_second.any():
             has = pairs.has_second
@@ -794,6 +795,11 @@ class WheelRailSolver:
         the profile angles."""
         cw, cg = cp.candidate_w, cp.candidate_gap
         win = _sc.SECOND_CONTACT_WINDOW
+        if self._fast and self._slope_table is not None:
+            ang, lo, inv = self._slope_table
+            return _jit.pair_possible_kernel(
+                cw, cg, eligible, ang, lo, inv, win, _sc.SECOND_CONTACT_MIN_SEPARATION,
+                0.8 * _sc.SECOND_CONTACT_MIN_ANGLE)
         ok = eligible & (cg[:, 1] <= win) & (cg[:, 0] <= win)
         if not ok.any():
             return False
@@ -806,9 +812,15 @@ class WheelRailSolver:
         if tab is None:
             S = self.surfaces
             grid = S.w_lo[:, None] + (S.w_hi - S.w_lo)[:, None] * np.linspace(0.0, 1.0, 4096)
-            tab = self._slope_table = (np.arctan(S.wheel_fast.eval(grid)[1]), S.w_lo,
-                                       4095.0 / (S.w_hi - S.w_lo))
+            tab = self._slope_table = (
+                np.ascontiguousarray(np.arctan(S.wheel_fast.eval(grid)[1])),
+                np.ascontiguousarray(S.w_lo, dtype=float),
+                np.ascontiguousarray(4095.0 / (S.w_hi - S.w_lo), dtype=float))
         ang, lo, inv = tab
+        if self._fast:  # the same test as one compiled pass (_solver_jit.pair_possible_kernel)
+            return _jit.pair_possible_kernel(
+                cw, cg, eligible, ang, lo, inv, _sc.SECOND_CONTACT_WINDOW,
+                _sc.SECOND_CONTACT_MIN_SEPARATION, 0.8 * _sc.SECOND_CONTACT_MIN_ANGLE)
         # (both candidates are finite where their gaps passed the window test)
         i0 = np.minimum(np.maximum(((w0 - lo[idx]) * inv[idx]).astype(np.intp), 0), 4095)
         i1 = np.minimum(np.maximum(((w1 - lo[idx]) * inv[idx]).astype(np.intp), 0), 4095)
@@ -831,6 +843,9 @@ class WheelRailSolver:
         has = pairs.has_second
         idx = np.flatnonzero(has)
         fp = self._second_fp  # evaluated by _pair_contacts at this step's pose
+        if (self._fast and self._geo_ready() and "pair_bufs" in self._geo
+                and fp.w.base is self._geo["pair_bufs"][1][0]):  # the packed evaluation
+            return self._second_rows_fast(d, pre, idx)
         R, origin = pre["R"][idx], pre["origin"][idx]
         Q_loc = np.asarray(fp.Q)[idx]
         Q = origin[:, :] + np.einsum("nj,nji->ni", Q_loc, R)
@@ -860,6 +875,40 @@ class WheelRailSolver:
         v_mat = (rows[m_: 4 * m_] @ qvel).reshape(m_, 3)
         return dict(wheel=idx, w=pairs.second_w[idx], Q=Q, normal=normal, gap=gap, J=J,
                     J_rate=J_rate, v_material=v_mat, carrier=carrier, wheel_body=wheel)
+
+    def _second_rows_fast(self, d: mujoco.MjData, pre: dict, idx: np.ndarray) -> dict:
+        """:meth:`_second_rows` as one compiled call on the packed rows of the second contacts
+        (:func:`_solver_jit.second_rows_kernel`, same equations)."""
+        m_ = idx.size
+        nv = d.qvel.shape[0]
+        Q, normal = np.empty((m_, 3)), np.empty((m_, 3))
+        gap, v_mat = np.empty(m_), np.empty((m_, 3))
+        J, J_rate = np.empty((m_, nv)), np.empty((m_, nv))
+        droll = self._droll
+        fp = self._geo["pair_bufs"][1][0]
+        rate = _jit.second_rows_kernel(
+            fp, idx, pre["R"], pre["origin"], self.carrier_body, self.wheel_body,
+            self._geo["x_site"], self._frame_R, d.cdof, d.subtree_com, *self._tree,
+            pre["qvel"], self._no_droll if droll is None else droll, droll is not None, Q,
+            normal, gap, J, J_rate, v_mat)
+        return dict(wheel=idx, w=self._pairs.second_w[idx], Q=Q, normal=normal, gap=gap, J=J,
+                    J_rate=J_rate if rate else J, v_material=v_mat,
+                    carrier=self.carrier_body[idx], wheel_body=self.wheel_body[idx])
+
+    def _pair_contacts_fast(self, cp: Any, eligible: np.ndarray) -> _sc.ContactPairs:
+        """:func:`second_contact.pair_contacts` as one compiled call
+        (:func:`_solver_jit.pair_contacts_kernel`)."""
+        n = self.n
+        prev = self._pairs_prev
+        main_w, second_w = np.empty(n), np.empty(n)
+        swapped = np.empty(n, dtype=np.bool_)
+        nan = self._no_droll if prev is None else None
+        _jit.pair_contacts_kernel(
+            cp.candidate_w, cp.candidate_gap, cp.w, eligible, prev is not None,
+            nan if prev is None else prev.main_w, nan if prev is None else prev.second_w,
+            _sc.SECOND_CONTACT_WINDOW, _sc.SECOND_CONTACT_MIN_SEPARATION, main_w, second_w,
+            swapped)
+        return _sc.ContactPairs(main_w, second_w, swapped)
 
     def _tread_contact(self, cp: Any, x_loc: np.ndarray, RG_loc: np.ndarray) -> Any:
         """On a wheel with a fixed flange point (``flange=``, §1.4.3) the normal contact is the
@@ -1033,6 +1082,8 @@ class WheelRailSolver:
         self._Mq = np.zeros(m.nv)
         self._creep_rows = np.arange(n, 4 * n, dtype=np.int64)  # J_t, spin rows in self._rows
         self._no_rate = np.full(4 * n, -1, dtype=np.int64)
+        self._no_droll = np.full(n, np.nan)  # a float placeholder of the kernels' unused inputs
+        self._solve_idx: dict = {}  # engaged pattern -> the sparse solve's index arrays
         self._chains = _sp.body_chains(self._tree[1], self._tree[2], self._tree[3],
                                        self._tree[4])
         self._Mlayout = (np.asarray(m.M_rownnz, dtype=np.int64),
@@ -1519,28 +1570,39 @@ class WheelRailSolver:
         Jn, Jc = pre["Jn"], pre["Jc"]
         nv = qvel.shape[0]
         cont = engaged if fixed_normal is None else np.zeros(n, dtype=bool)
-        idx_n = np.flatnonzero(cont)
         in_contact = engaged if fixed_normal is None else fixed_normal > 0
-        gain = np.where(in_contact & self.options.creep, pre["eps"] / pre["speed"], 0.0)
-        E = pre["C"] * gain[:, None, None]
-        gap = (np.asarray(pre["cp"].gap) * pre["cos_a"])[idx_n]
+        # the index arrays of an engaged pattern, made once (the pattern rarely changes)
+        key = cont.tobytes()
+        ix = self._solve_idx.get(key)
+        if ix is None:
+            if len(self._solve_idx) > 64:  # bounded: a run visits a handful of patterns
+                self._solve_idx.clear()
+            idx_n = np.flatnonzero(cont)
+            ix = self._solve_idx[key] = (
+                idx_n, np.concatenate([self.carrier_body[idx_n], self._row_body[n: 4 * n]]),
+                np.concatenate([idx_n, self._creep_rows]),
+                np.concatenate([np.arange(idx_n.size), self._no_rate[idx_n.size:]]))
+        idx_n = ix[0]
         mx = 0 if extra is None else extra[2].size
-        if mx:
-            gap = np.concatenate([gap, extra[2]])
         kn = idx_n.size + mx
-        b_normal = -self.options.beta * gap / h
+        E = np.empty((n, 3, 3))
+        b_normal = np.empty(kn)
+        # E = ε C / V (zero off contact), b = −β g / h: one compiled call
+        _jit.solve_inputs_kernel(np.ascontiguousarray(in_contact), bool(self.options.creep),
+                                 pre["eps"], pre["speed"], pre["C"], pre["cp"].gap,
+                                 pre["cos_a"], idx_n, _NO_GAP if extra is None else extra[2],
+                                 float(self.options.beta), float(h), E, b_normal)
         nefc = d.nefc
         if self.sparse_solve:
             rownnz, rowadr, colind, dofpar, doftree, ntree = self._Mlayout
-            row_body = np.concatenate([self.carrier_body[idx_n], self._row_body[n: 4 * n]])
+            row_body = ix[1]
             # the shortcut needs MuJoCo's whole response: only equality rows (no active set)
             short = self.euler_shortcut and fixed_normal is None and d.nefc == d.ne
             # rows by index into the (6n, nv) row buffer (no copies: linear in the train)
-            f_idx = np.concatenate([idx_n, self._creep_rows])
+            f_idx = ix[2]
             f_src = self._rows
             r_src = pre["Jn_rate"]
-            r_idx = (self._no_rate if r_src is Jn else
-                     np.concatenate([np.arange(idx_n.size), self._no_rate[idx_n.size:]]))
+            r_idx = self._no_rate if r_src is Jn else ix[3]
             if r_src is not Jn:
                 r_src = np.ascontiguousarray(r_src[idx_n])
             if mx:
@@ -1795,6 +1857,13 @@ class WheelRailSolver:
         if not np.any(prev > 0):
             return np.zeros((idx.size, 3))
         mu = np.broadcast_to(np.asarray(self.vehicle.mu, dtype=float), (self.n,))[idx]
+        if self._fast:  # one compiled call: the same law and xfrc_applied sums
+            ft = np.empty((idx.size, 3))
+            _jit.second_friction_kernel(d.xfrc_applied, sec["wheel_body"], sec["Q"], d.xipos,
+                                        sec["v_material"], sec["normal"],
+                                        np.ascontiguousarray(prev), np.ascontiguousarray(mu),
+                                        _sc.FRICTION_SPEED_EPS, ft)
+            return ft
         ft = _sc.dry_friction(sec["v_material"], sec["normal"], prev, mu)
         rw = sec["Q"] - np.asarray(d.xipos)[sec["wheel_body"]]
         xf = np.zeros((d.xfrc_applied.shape[0], 6))
@@ -1809,6 +1878,11 @@ class WheelRailSolver:
         friction, normal force (n,), w (n,)) with the second contacts added."""
         if sec is None:
             return self._second_records(None, None, None, Ff, FNf, wf)
+        if self._fast:
+            _jit.second_normal_kernel(d.xfrc_applied, sec["carrier"], sec["Q"], d.xipos,
+                                      np.ascontiguousarray(lam2, dtype=float), sec["normal"],
+                                      np.empty((lam2.size, 3)))
+            return self._second_records(sec, lam2, ft, Ff, FNf, wf)
         fN = lam2[:, None] * sec["normal"]
         rc = sec["Q"] - np.asarray(d.xipos)[sec["carrier"]]
         xf = np.zeros((d.xfrc_applied.shape[0], 6))
@@ -2121,6 +2195,9 @@ def velocity_map_used(m: mujoco.MjModel) -> bool:
         return False
     return not (m.opt.integrator == mujoco.mjtIntegrator.mjINT_EULER and (
         m.opt.disableflags & mujoco.mjtDisableBit.mjDSBL_EULERDAMP))
+
+
+_NO_GAP = np.zeros(0)  # no extra rows (solve_inputs_kernel)
 
 
 def _extrapolated_hint(s: np.ndarray, s_prev: np.ndarray | None) -> np.ndarray:
