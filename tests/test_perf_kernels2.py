@@ -1,0 +1,191 @@
+"""The compiled two-point bookkeeping and solve inputs of the fast path (issue 7, third round)
+against the numpy code they replace, which stays the reference path (``fast=False``).
+
+Tolerances: the kernels do the same arithmetic in another summation order (loops instead of
+einsum / BLAS dots), so results agree to round-off: relative 1e-15 per operation, a few dozen
+operations per entry; the absolute tolerances below are ~100× that at each quantity's scale
+(world coordinates ~100 m, velocities ~5 m/s, rows O(1) with lever arms ~1 m, forces ~10 kN).
+Boolean and index decisions must agree exactly.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from wheelrail_mj import _solver_jit as jit
+from wheelrail_mj import second_contact as sc
+from wheelrail_mj.simulation import Simulation
+
+pytestmark = pytest.mark.skipif(not jit.AVAILABLE, reason="numba not installed")
+
+
+def _candidates(rng, n: int, K: int):
+    """Random candidate sets sorted by gap, NaN-padded like the contact search's."""
+    cw = rng.uniform(-0.06, 0.04, (n, K))
+    cg = np.sort(rng.uniform(-1e-4, 5e-4, (n, K)), axis=1)
+    ncand = rng.integers(1, K + 1, n)
+    for i in range(n):
+        cw[i, ncand[i]:] = np.nan
+        cg[i, ncand[i]:] = np.nan
+    return cw, cg
+
+
+@pytest.mark.parametrize("seed", range(6))
+def test_pair_contacts_kernel_matches_numpy(seed: int) -> None:
+    rng = np.random.default_rng(seed)
+    n, K = 40, 4
+    cw, cg = _candidates(rng, n, K)
+    w = np.where(np.isfinite(cw[:, 0]), cw[:, 0], 0.0)
+    cp = type("CP", (), dict(candidate_w=cw, candidate_gap=cg, w=w))()
+    eligible = rng.random(n) < 0.8
+    main_prev = cw[np.arange(n), 0] + rng.normal(0, 2e-3, n)
+    main_prev[rng.random(n) < 0.2] = np.nan
+    sec_prev = rng.uniform(-0.06, 0.04, n)
+    sec_prev[rng.random(n) < 0.4] = np.nan
+    for prev in (None, sc.ContactPairs(main_prev, sec_prev, np.zeros(n, dtype=bool))):
+        ref = sc.pair_contacts(cp, eligible, prev)
+        mw, sw, swp = np.empty(n), np.empty(n), np.empty(n, dtype=bool)
+        nan = np.full(n, np.nan)
+        jit.pair_contacts_kernel(cw, cg, w, eligible, prev is not None,
+                                 nan if prev is None else prev.main_w,
+                                 nan if prev is None else prev.second_w,
+                                 sc.SECOND_CONTACT_WINDOW, sc.SECOND_CONTACT_MIN_SEPARATION,
+                                 mw, sw, swp)
+        # a selection, no arithmetic: the very same values
+        np.testing.assert_array_equal(mw, ref.main_w)
+        np.testing.assert_array_equal(sw, ref.second_w)
+        np.testing.assert_array_equal(swp, ref.swapped)
+
+
+def test_solve_inputs_kernel_matches_numpy() -> None:
+    """E = ε C / V where in contact (and creep on), b = −β h1 cos α / h of the normal rows."""
+    rng = np.random.default_rng(1)
+    n = 12
+    C = rng.normal(size=(n, 3, 3))
+    eps, speed = rng.uniform(0.1, 1.0, n), rng.uniform(4.0, 6.0, n)
+    gap, cos_a = rng.normal(0, 1e-5, n), rng.uniform(0.5, 1.0, n)
+    inc = rng.random(n) < 0.7
+    idx = np.flatnonzero(inc)
+    gx = rng.normal(0, 1e-5, 3)
+    beta, h = 0.2, 1e-3
+    for creep in (True, False):
+        E, b = np.empty((n, 3, 3)), np.empty(idx.size + gx.size)
+        jit.solve_inputs_kernel(inc, creep, eps, speed, C, gap, cos_a, idx, gx, beta, h, E, b)
+        gain = np.where(inc & creep, eps / speed, 0.0)
+        # the same operations in the same order: equal to the last bit
+        np.testing.assert_array_equal(E, C * gain[:, None, None])
+        g = np.concatenate([(gap * cos_a)[idx], gx])
+        np.testing.assert_array_equal(b, -beta * g / h)
+
+
+MODELS = Path(__file__).resolve().parents[1] / "models"
+# [s] the scene's curve entry: one-point contacts before ~4 s (the pairing's quick test runs
+# every step), two-point contacts after (pairing, second rows and forces run every step)
+T_CHECK_FROM, T_END = 3.8, 4.4
+
+
+@pytest.fixture(scope="module")
+def two_point_checks() -> dict:
+    """The Tramway 2000 curve entry (scene.xml) run into its two-point regime; from
+    T_CHECK_FROM on, each fast-path bookkeeping call is repeated on the numpy reference path on
+    the same state and the largest differences are kept."""
+    sim = Simulation(MODELS / "tramway2000" / "scene.xml", dt=1e-3, on_lift="release")
+    s = sim.solver
+    worst: dict = {"pair_possible": 0, "pair_possible_calls": 0, "pairs": 0, "rows": 0}
+    for _ in range(int(round(T_CHECK_FROM / 1e-3))):
+        sim.step()
+
+    def ref(fn, *a):
+        s._fast = False
+        try:
+            return fn(*a)
+        finally:
+            s._fast = True
+
+    def keep(key: str, err: float) -> None:
+        worst[key] = max(worst.get(key, 0.0), float(err))
+
+    pp, pf = s._pair_possible, s._pair_contacts_fast
+    sr, fr, ap = s._second_rows, s._apply_second_friction, s._apply_second
+
+    def pair_possible(cp, eligible):
+        a = pp(cp, eligible)
+        worst["pair_possible"] += int(a != ref(pp, cp, eligible))
+        worst["pair_possible_calls"] += 1
+        return a
+
+    def pair_fast(cp, eligible):
+        a = pf(cp, eligible)
+        b = sc.pair_contacts(cp, eligible, s._pairs_prev)
+        worst["pairs"] += int(not (np.array_equal(a.main_w, b.main_w, equal_nan=True)
+                                   and np.array_equal(a.second_w, b.second_w, equal_nan=True)
+                                   and np.array_equal(a.swapped, b.swapped)))
+        return a
+
+    def second_rows(m, d, pre):
+        a = sr(m, d, pre)
+        b = ref(sr, m, d, pre)
+        if a is None or b is None:
+            assert a is None and b is None
+            return a
+        worst["rows"] += 1
+        np.testing.assert_array_equal(a["wheel"], b["wheel"])
+        assert (a["J_rate"] is a["J"]) == (b["J_rate"] is b["J"])
+        for k, scale in (("Q", 100.0), ("normal", 1.0), ("gap", 1e-3), ("J", 10.0),
+                         ("J_rate", 10.0), ("v_material", 10.0)):
+            keep(k, np.abs(a[k] - b[k]).max() / scale)
+        return a
+
+    def friction(d, sec):
+        x0 = d.xfrc_applied.copy()
+        a = fr(d, sec)
+        xa = d.xfrc_applied.copy()
+        d.xfrc_applied[:] = x0
+        b = ref(fr, d, sec)
+        if a is not None:
+            keep("friction", np.abs(a - b).max() / 1e4)
+        keep("xfrc", np.abs(xa - d.xfrc_applied).max() / 1e5)
+        d.xfrc_applied[:] = xa
+        return a
+
+    def apply_second(d, sec, lam2, ft, Ff, FNf, wf):
+        x0 = d.xfrc_applied.copy()
+        a = ap(d, sec, lam2, ft, Ff, FNf, wf)
+        xa = d.xfrc_applied.copy()
+        d.xfrc_applied[:] = x0
+        b = ref(ap, d, sec, lam2, ft, Ff, FNf, wf)
+        for u, v in zip(a, b, strict=True):
+            keep("records", np.nanmax(np.abs(np.asarray(u) - np.asarray(v)), initial=0.0) / 1e4)
+        keep("xfrc", np.abs(xa - d.xfrc_applied).max() / 1e5)
+        d.xfrc_applied[:] = xa
+        return a
+
+    s._pair_possible, s._pair_contacts_fast = pair_possible, pair_fast
+    s._second_rows, s._apply_second_friction, s._apply_second = (second_rows, friction,
+                                                                 apply_second)
+    for _ in range(int(round((T_END - T_CHECK_FROM) / 1e-3))):
+        sim.step()
+    assert not sim.stopped, sim.stopped
+    return worst
+
+
+def test_pair_possible_kernel_matches_numpy(two_point_checks) -> None:
+    w = two_point_checks
+    assert w["pair_possible_calls"] > 50  # the one-point part of the run exercised it
+    assert w["pair_possible"] == 0
+
+
+def test_pair_contacts_fast_matches_numpy(two_point_checks) -> None:
+    assert two_point_checks["pairs"] == 0
+
+
+def test_second_rows_and_forces_match_numpy(two_point_checks) -> None:
+    w = two_point_checks
+    assert w["rows"] > 50  # the two-point part of the run exercised them
+    # relative to each quantity's scale (module docstring): round-off only
+    for k in ("Q", "normal", "gap", "J", "J_rate", "v_material", "friction", "xfrc",
+              "records"):
+        assert w[k] <= 1e-13, (k, w[k])
