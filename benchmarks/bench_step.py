@@ -27,6 +27,7 @@ MODELS = ["models/wheelset/wheelset_suspended.xml", "models/bas2000/bas2000.xml"
 STEPS, REPEATS = 200, 5
 DT = 1e-3
 PROFILE_STEPS = 300
+WARM_STEPS = 200  # after t = 4.2 s, before the timed windows (breakdown)
 
 
 def _bare(m: mujoco.MjModel, d0: mujoco.MjData) -> float:
@@ -105,13 +106,18 @@ PARTS = ["geometry (contact search)", "mechanics (creep, Hertz, flange)", "local
 
 
 def breakdown() -> None:
-    """Per-part cost of the Tramway 2000 curve-entry step, fast and reference paths."""
+    """Per-part cost of the Tramway 2000 curve-entry step, fast and reference paths, then the
+    floor of the design (:func:`floor`) on the next steps."""
     # on_lift="release": the scene's rear_RR wheel lifts at t = 3.96 s (a physics finding of
     # the model, the same on both paths); the benchmark keeps running through the curve entry
     sim = Simulation(_common.TRAM_SCENE, dt=DT, on_lift="release")
     # to the curve entry: 20 m of straight at 5 m/s, then the transition
     n_to = int(round(4.2 / DT))
     for _ in range(n_to):
+        sim.step()
+    # warm-up into the two-point regime: its kernels' first calls load their compiled
+    # specialisations from numba's cache (~5 ms each), which would land in the timed window
+    for _ in range(WARM_STEPS):
         sim.step()
     s = sim.solver
     if sim.stopped:
@@ -177,6 +183,61 @@ def breakdown() -> None:
     bare = _bare(sim.model, d0)
     print(f"{'bare mj_step (same state)':44s} {1e6 * bare:8.0f}")
     print(f"target (2x bare): {2e6 * bare:.0f} µs; reached {res[True][1] / (1e6 * bare):.1f}x")
+    floor(sim, bare)
+
+
+# the MuJoCo calls of one step of the layer's loop (mj_step1; the drive's Jacobian, M solve and
+# velocity stage; the a0 pass; the Euler shortcut's mj_fwdAcceleration, mj_mulM, mj_Euler; or
+# mj_fwdConstraint / mj_step2 where the shortcut does not apply)
+MUJOCO_CALLS = ("mj_step1", "mj_step2", "mj_fwdVelocity", "mj_sensorVel", "mj_energyVel",
+                "mj_jacBody", "mj_solveM", "mj_fwdActuation", "mj_fwdAcceleration",
+                "mj_fwdConstraint", "mj_mulM", "mj_Euler", "mj_fullM")
+
+
+def _kernel_entry_points() -> list[tuple[object, str, str]]:
+    """(module, name, group) of every compiled (numba) entry point the fast path calls."""
+    from wheelrail_mj import _solver_sparse
+    from wheelrail_mj.kernels import geometry_kernel, mechanics_kernel
+
+    groups = [(geometry_kernel, "contact search (12 wheels, warm-started)"),
+              (track_mod, "local track frames (solver, drive)"),
+              (mechanics_kernel, "creep, Hertz (fused kernel)"),
+              (solver_jit, "rows, flange, forces, two-point, inputs"),
+              (_solver_sparse, "sparse Woodbury solve (+ a0, H⁻¹ f)")]
+    out = []
+    for mod, group in groups:
+        for name, obj in vars(mod).items():
+            if hasattr(obj, "py_func") and hasattr(obj, "signatures"):  # a numba dispatcher
+                out.append((mod, name, group))
+    return out
+
+
+def floor(sim: Simulation, bare: float) -> None:
+    """The floor of this design: what a step costs with no Python between its parts, i.e. the
+    sum of the MuJoCo calls the loop needs and of the compiled kernels' own time (each wrapped
+    call includes its dispatch, ≈1–3 µs, which a fused call would still pay once). The rest of
+    the step is Python glue."""
+    T = _Timers()
+    for name in MUJOCO_CALLS:
+        T.wrap(mujoco, name, f"MuJoCo {name}")
+    for mod, name, group in _kernel_entry_points():
+        T.wrap(mod, name, group)
+    t0 = time.perf_counter()
+    for _ in range(PROFILE_STEPS):
+        sim.step()
+    total = time.perf_counter() - t0
+    T.restore()
+    us = {k: 1e6 * v / PROFILE_STEPS for k, v in T.t.items()}
+    mj = sum(v for k, v in us.items() if k.startswith("MuJoCo"))
+    kern = sum(v for k, v in us.items() if not k.startswith("MuJoCo"))
+    step = 1e6 * total / PROFILE_STEPS
+    print(f"\nFloor of the design (same state, {PROFILE_STEPS} steps, µs per step, each call "
+          "timed with its dispatch):")
+    for k in sorted(us, key=lambda k: -us[k]):
+        print(f"  {k:44s} {us[k]:8.1f}")
+    print(f"floor: MuJoCo calls {mj:.0f} + compiled kernels {kern:.0f} = {mj + kern:.0f} µs "
+          f"({(mj + kern) / (1e6 * bare):.1f}x bare) vs target (2x bare) {2e6 * bare:.0f} µs; "
+          f"step {step:.0f} µs: Python glue {step - mj - kern:.0f} µs")
 
 
 class _GeomProxy:
