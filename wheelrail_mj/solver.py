@@ -528,6 +528,7 @@ class WheelRailSolver:
         self._jump_prev: tuple | None = None  # contact_jump: last step's minima and wrench
         self._jump_kick: np.ndarray | None = None
         self._jump_rows: np.ndarray | None = None  # last step's creep rows J_t (n, 3, nv)
+        self._jump_rows_spare: np.ndarray | None = None
         # h/τ of each wheel's stiffest creep mode in the last solve (creep_theta's Gershgorin
         # bound x; the jump correction's validity)
         self._creep_stiffness = np.zeros(n)
@@ -1567,9 +1568,9 @@ class WheelRailSolver:
             b[:kn] = -self.options.beta * gap / h - Jv[:kn]
         if self.options.implicit_creep:
             # θ-method on the creep rows (module docstring): F = −E J_t (θ v⁺ + (1 − θ) v)
-            theta = creep_theta(Ebd @ JG[kn:, kn:], self._theta_min)
-            self._creep_stiffness[:] = np.abs(Ebd @ JG[kn:, kn:]).sum(axis=1).reshape(-1, 3).max(
-                axis=1)
+            x = creep_stiffness(Ebd @ JG[kn:, kn:])
+            self._creep_stiffness[:] = x
+            theta = creep_theta_of(x, self._theta_min)
             A[kn:] = Ebd @ (theta[:, None] * JG[kn:])
             A[kn:, kn:] += np.eye(3 * n)
             Jq = Jc.reshape(3 * n, nv) @ qvel
@@ -1753,8 +1754,14 @@ class WheelRailSolver:
         if buf is None or buf.shape != Jc.shape:
             buf = self._jump_rows = np.empty(Jc.shape)
             prev = None
-        Jc_prev = None if prev is None else buf.copy()
-        buf[...] = Jc  # a view of the reused row buffer on the fast path
+        # two buffers in turn: last step's rows stay while this step's are kept (Jc is a view
+        # of the reused row buffer on the fast path)
+        Jc_prev = buf
+        buf = self._jump_rows = self._jump_rows_spare if (
+            self._jump_rows_spare is not None and self._jump_rows_spare.shape == Jc.shape
+        ) else np.empty(Jc.shape)
+        self._jump_rows_spare = Jc_prev
+        buf[...] = Jc
         self._jump_prev = (np.array(cp.w), np.array(cp.candidate_w), np.array(cp.candidate_gap),
                            normal_wrench, held, self._creep_stiffness.copy())
         if prev is None:
@@ -2259,7 +2266,17 @@ def creep_theta(EJG: np.ndarray, theta_min: float) -> np.ndarray:
                         step's stiffest creep mode h/τ: the amplification (1 − (1 − θ) x)/(1 + θ x)
                         of a creep mode then stays in [0, 1) for every x (no ringing).
     """
-    x = np.abs(EJG).sum(axis=1).reshape(-1, 3).max(axis=1)
+    return creep_theta_of(creep_stiffness(EJG), theta_min)
+
+
+def creep_stiffness(EJG: np.ndarray) -> np.ndarray:
+    """x_w (n,): the Gershgorin bound (largest absolute row sum over wheel w's three rows) of
+    ``E J_t G_t`` (3n, 3n), the step's stiffest creep mode h/τ of each wheel."""
+    return np.abs(EJG).sum(axis=1).reshape(-1, 3).max(axis=1)
+
+
+def creep_theta_of(x: np.ndarray, theta_min: float) -> np.ndarray:
+    """θ (3n,) of :func:`creep_theta` from the wheels' stiffness bounds x (n,)."""
     th = np.maximum(theta_min, 1.0 - 1.0 / np.maximum(x, 1e-300))
     return np.repeat(np.minimum(th, 1.0), 3)
 
