@@ -138,19 +138,20 @@ def test_relaxation_forcing_jump(stiffness):
 MODEL = Path(__file__).resolve().parents[1] / "models" / "wheelset" / "wheelset_suspended.xml"
 
 
-def test_jump_correction_timestep_convergence_55():
-    """Issue 4's time-step convergence where the plain 1 ms step frequency-locks (solver.py
-    "Creep in time": at 55 m/s the 1 ms cycle is 97 steps long, 3.9 % above the 0.1 ms
-    amplitude): with the correction, 1 ms and 0.1 ms agree on the limit cycle's amplitude and
-    frequency to 1 % (the issue's tolerance; measured 0.4 % / 0.1 %). Suspended S1002/UIC60
-    wheelset, linear creep, 6 mm start, the last 3 cycles of 1.5 s."""
+@pytest.mark.parametrize("dt", [7e-4, 5e-4])
+def test_no_step_locking_at_60(dt):
+    """Without the correction the 1 ms to 0.5 ms cycles of the suspended S1002 wheelset at
+    60 m/s scattered by ±1.7 % about the converged amplitude, with no trend in h (the period
+    locking to whole numbers of steps; solver.py "Creep in time": 0.930, 0.923, 0.937, 0.918,
+    0.908 mm at 1, 0.8, 0.7, 0.6, 0.5 ms against 0.9215 mm): with the event error second
+    order, 0.7 and 0.5 ms agree with 0.1 ms to 0.5 % (measured 0.2 %, 0.13 %). Linear creep,
+    6 mm start, last 3 cycles of 1.2 s."""
     out = {}
-    for dt in (1e-3, 1e-4):
-        sim = Simulation(MODEL, speed=55.0, dt=dt, creep_law="linear", on_lift="release",
-                         jump_correction=True)
+    for step in (dt, 1e-4):
+        sim = Simulation(MODEL, speed=60.0, dt=step, creep_law="linear", on_lift="release")
         sim.data.qpos[3] = 0.006
         sim.settle()
-        r = sim.run(1.5, progress=False)
-        out[dt] = cycles(r.time, r.lateral_displacement.mean(axis=1)).last(3)
-    (a1, f1), (a2, f2) = out[1e-3], out[1e-4]
-    assert abs(a1 / a2 - 1) < 0.01 and abs(f1 / f2 - 1) < 0.01, out
+        r = sim.run(1.2, progress=False)
+        out[step] = cycles(r.time, r.lateral_displacement.mean(axis=1)).last(3)
+    (a1, f1), (a2, f2) = out[dt], out[1e-4]
+    assert abs(a1 / a2 - 1) < 0.005 and abs(f1 / f2 - 1) < 0.005, out

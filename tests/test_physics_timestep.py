@@ -54,8 +54,9 @@ def test_implicit_creep_1ms_stable(V):
 def test_implicit_creep_1ms_accurate():
     """1 ms against 0.1 ms at 30 m/s, where the stiffest creep mode has h/τ ≈ 1 at 1 ms (the
     module docstring's estimate): the lateral history of a 1 mm start over 0.5 s agrees to 5 %
-    of its largest value (the issue's tolerance for an independent reference; measured 2.8 %
-    with the trapezoidal creep rows, 21 % with backward Euler). At 1 and 10 m/s creep is stiff
+    of its largest value (the issue's tolerance for an independent reference; measured 1.0 %
+    with the trapezoidal creep rows and the contact-jump correction, 2.8 % with the rows alone
+    and the earlier stiff-mode guard, 21 % with backward Euler). At 1 and 10 m/s creep is stiff
     enough to be quasi-static (creep_theta's guard there) and the histories agree to < 1 %."""
     out = {}
     for dt in (1e-3, 1e-4):
@@ -81,20 +82,24 @@ def test_explicit_creep_step_limit():
     assert _bounded(_run(V, 2e-3, 0.3, implicit=True)[1])
 
 
-def test_timestep_convergence_limit_cycle():
+@pytest.mark.parametrize(("V", "duration"), [(45.0, 2.0), (55.0, 1.5), (70.0, 1.5)])
+def test_timestep_convergence_limit_cycle(V, duration):
     """dt = 1 ms and 0.1 ms agree on the hunting frequency and amplitude to 1 % (issue):
-    suspended S1002 wheelset, 60 m/s, linear creep, limit cycle from a 6 mm offset.
+    suspended S1002 wheelset, linear creep (the 2-DOF reference's), limit cycle from a 6 mm
+    offset, last 3 cycles, at three speeds across the cycle's range (0.36–1.46 mm).
 
     The creep rows are trapezoidal (creep at the mid-step velocity, solver.py "Creep in time"),
-    second order; backward Euler gave 1.157 mm at 1 ms against 0.922 mm at 0.1 ms (25 %).
-    What is left is the first-order event error of the S1002/UIC60 contact jumps (4 per cycle,
-    w jumps by ~10 mm at |y| ≈ 0.2 mm): measured 0.930 mm / 10.31 Hz at 1 ms against
-    0.9215 mm / 10.33 Hz at 0.1 ms (0.98 %, 0.22 %: inside the issue's 1 %, with little margin),
-    the amplitude scattering by up to 1.7 % at other steps ≥ 0.5 ms, and 2.1 % at 1 ms with the
-    saturating Shen–Hedrick–Elkins law (solver.py docstring, "Creep in time")."""
+    second order; backward Euler gave 1.157 mm at 1 ms against 0.922 mm at 0.1 ms (25 %, 60
+    m/s). The S1002/UIC60 contact jumps (4 per cycle, w jumps by ~10 mm at |y| ≈ 0.2 mm) are
+    corrected to second order (wheelrail_mj/contact_jump.py); without it the 1 ms cycle locks
+    its period to a whole number of steps, 3.9 % from 0.1 ms at 55 m/s. Measured with it, 1 ms
+    vs 0.1 ms amplitude / frequency: 45 m/s 0.31 % / 0.02 %, 50 0.71 / 0.10, 55 0.41 / 0.11,
+    60 0.23 / 0.02, 65 0.31 / 0.04, 70 0.30 / 0.04 %. (The saturating Shen–Hedrick–Elkins law
+    converges at second order too but with a larger constant: 1.0 % at 60 m/s, 1.3 % at 55 m/s,
+    0.3 % at 0.5 ms.)"""
     out = {}
     for dt in (1e-3, 1e-4):
-        _, r = _run(60.0, dt, 1.2, y0=0.006)
+        _, r = _run(V, dt, duration, y0=0.006)
         out[dt] = cycles(r.time, r.lateral_displacement.mean(axis=1)).last(3)
     (a1, f1), (a2, f2) = out[1e-3], out[1e-4]
     assert abs(a1 / a2 - 1) < 0.01 and abs(f1 / f2 - 1) < 0.01, out

@@ -32,6 +32,9 @@ import numpy as np
 from ._numba import AVAILABLE  # noqa: F401 - re-exported: solver checks _jit.AVAILABLE
 from ._numba import jit as _jit
 
+# creep_theta's stiff-mode guard θ = max(θ_min, 1 − THETA_GUARD / x) (solver.creep_theta)
+THETA_GUARD = 2.0
+
 
 @_jit
 def point_rows_kernel(cdof, subtree_com, body_rootid, body_dofadr, body_dofnum, body_parentid,
@@ -172,8 +175,8 @@ def solve_system_kernel(M, nefc, sparse, rownnz, rowadr, colind, efc_J, efc_D, e
             if acc > x:
                 x = acc
         th = theta_min
-        if x > 0.0 and 1.0 - 1.0 / x > th:
-            th = 1.0 - 1.0 / x
+        if x > 0.0 and 1.0 - THETA_GUARD / x > th:
+            th = 1.0 - THETA_GUARD / x
         theta[w] = min(th, 1.0)
         stiffness_out[w] = x
     for w in range(n):

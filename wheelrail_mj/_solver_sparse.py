@@ -28,6 +28,7 @@ import numpy as np
 
 from ._numba import AVAILABLE  # noqa: F401 - re-exported: solver checks _jit.AVAILABLE
 from ._numba import jit as _jit
+from ._solver_jit import THETA_GUARD
 
 
 def body_chains(body_dofadr: np.ndarray, body_dofnum: np.ndarray, body_parentid: np.ndarray,
@@ -552,8 +553,8 @@ def solve_system_sparse(LD, LDinv, Mvals, rownnz, rowadr, colind, dof_parent, do
                 th = theta_min
                 xm = theta[first]
                 stiffness_out[wh] = xm
-                if xm > 0.0 and 1.0 - 1.0 / xm > th:
-                    th = 1.0 - 1.0 / xm
+                if xm > 0.0 and 1.0 - THETA_GUARD / xm > th:
+                    th = 1.0 - THETA_GUARD / xm
                 th = min(th, 1.0)
                 theta[first] = th
                 theta[first + 1] = th

@@ -15,7 +15,8 @@ a first-order impulse error whose sign depends on where the jump falls in its st
 limit cycle then locks its period to a whole number of steps (the module docstring of
 :mod:`wheelrail_mj.solver`, "Creep in time").
 
-The correction adds that missing impulse, (1/2 − φ) h ΔW of the wheel's contact wrench W, in
+The correction adds that missing impulse, (1/2 − φ) h ΔW of the wheel's contact wrench W (for
+the implicit creep forces, the jump of their forcing at one velocity: :func:`kick_correction`), in
 the step after the jump is seen (when W_new is known: the creep forces are implicit, solved
 with the step). The impulse is then exact to first order and only displaced by one step: an
 O(h²) error per jump instead of O(h). φ comes from the two gap minima's gap difference,
@@ -26,16 +27,13 @@ one's at step n + 1, φ = d_n / (d_n + d_{n+1}).
 Only jumps of a single contact point are corrected: a wheel whose two minima are both held
 (:mod:`wheelrail_mj.second_contact`) moves its load between two constraint rows, continuous.
 
-Measured (suspended S1002/UIC60 wheelset, 1 ms against 0.1 ms; ``SolverOptions.jump_correction``,
-equality mode, off by default): the hunting cycle at 55 m/s 3.9 % → 0.4 % in amplitude, 60 m/s
-0.9 % → 0.4 %, 50/65/70 m/s < 0.8 %; a 1 mm transient at 45 m/s 7.3 % → 1.1 % (linear law), at
-60 m/s 8.5 % → 1.8 % (Shen–Hedrick–Elkins). Not understood yet, and why it is not the default:
-at 30 m/s, where the creep's stiffest mode has h/τ ≈ 1.7–3 depending on which minimum carries
-(creep_theta raises θ above 1/2 on the stiffer one), the same transient gets worse, 2.8 % →
-7.0 % with the (θ − φ) creep coefficient on every jump and 4.9 % with the correction limited to
-jumps where h/τ ≤ 2 on both sides (:data:`wheelrail_mj.solver.JUMP_CORRECTION_MAX_STIFFNESS`),
-although each transversal jump's error shrinks (the error grows at the grazing crossings, where
-the cycle's turning point lies within ~50 µm of the jump).
+Where it applies: the jumping wheel's creep rows are trapezoidal (θ = 1/2) on both sides of the
+jump (:data:`wheelrail_mj.solver.JUMP_CORRECTION_MAX_STIFFNESS`); the correction is derived for
+one θ, and where creep_theta's stiff-mode guard changes θ with the contact (the two minima's
+Hertz ellipses differ: h/τ = 1.7 and 3.0 at 30 m/s, 1 ms) it was measured worse than none with
+the earlier guard θ = 1 − 1/x (x > 2), the reason the guard now starts at x = 4
+(:data:`wheelrail_mj.solver.CREEP_THETA_GUARD`). Measurements: :mod:`wheelrail_mj.solver`,
+"Creep in time".
 """
 
 from __future__ import annotations
@@ -130,20 +128,21 @@ def kick_correction(phi: np.ndarray, theta: np.ndarray, normal_jump: np.ndarray,
     wheel's contact jump missed; None when no wheel jumped (φ all NaN).
 
     The normal force, a force of the positions, missed (1/2 − φ) h ΔW (module docstring). A
-    creep force F = −E J_t (θ v⁺ + (1 − θ) v) relaxes the creep velocity: where its rows jump
-    with the contact point (J_t: the rolling radius, the contact angle, the point), the forcing
-    jumps by −E ΔJ_t v, and the θ-method's response to it is the exact one displaced by
-    (φ − θ) h in the long run, whatever the mode's stiffness h/τ (for v̇ = −a (v − u) with u
-    jumping by Δu at t_n + φ h, the sum of the steps' velocity deficits is
-    −Δu (1/(a h) − (1 − θ)) against the exact −Δu (1/(a h) − (1 − φ))): the creep part takes
-    (θ − φ) h of its forcing jump.
+    creep force F = −E J_t (θ v⁺ + (1 − θ) v) relaxes the creep velocity: where the contact
+    jumps, its rows J_t (rolling radius, contact angle, point) and gains E = ε C / V (the
+    Hertz ellipse of the other minimum) jump, and so does the forcing −E J_t v at a given
+    velocity v; the θ-method's response to that is the exact one displaced by (φ − θ) h in the
+    long run, whatever the mode's stiffness h/τ (for v̇ = −a (v − u) with u jumping by Δu at
+    t_n + φ h, the sum of the steps' velocity deficits is −Δu (1/(a h) − (1 − θ)) against the
+    exact −Δu (1/(a h) − (1 − φ))): the creep part takes (θ − φ) h of its forcing jump.
 
     Parameters
     ----------
     phi : (n,)                      jump_phase, NaN where no jump
     theta : (n,)                    θ of each wheel's creep rows (solver.creep_theta)
     normal_jump : (n, 6)            ΔW of the normal force (contact_wrenches [0]: after − before)
-    creep_forcing_jump : (n, 6)     the wrench of −E ΔJ_t v (contact_wrenches [1])
+    creep_forcing_jump : (n, 6)     the wrench of −E J_t v of the new contact minus the old
+                                    one's, at one velocity v (contact_wrenches [1])
     """
     jumped = np.isfinite(phi)
     if not jumped.any():

@@ -64,9 +64,8 @@ class Simulation:
         (tread and flange root/flank, ``wheelrail_mj.second_contact``); False: one contact point
         per wheel
     jump_correction : add the impulse a single contact point's jump within a step misses
-        (``wheelrail_mj.contact_jump``; equality mode): the hunting cycle of S1002/UIC60 at
-        1 ms then agrees with 0.1 ms to < 1 % at 50–70 m/s; off by default (a decaying 30 m/s
-        transient at 1 ms is worse with it)
+        (``wheelrail_mj.contact_jump``, default): the event error of the S1002/UIC60 tread jumps
+        becomes second order in dt; False: the plain step (the contact jumps at step ends)
     record_every : record every k-th step
     integrator : ``"euler"`` (default: the layer is exact for it), ``"implicitfast"``,
         ``"implicit"`` or None for the model's own
@@ -94,7 +93,7 @@ class Simulation:
         settle: bool = True,
         flange: bool = True,
         two_point: bool = True,
-        jump_correction: bool = False,
+        jump_correction: bool = True,
         callbacks: list | None = None,
         drive: bool = True,
         fast: bool = True,

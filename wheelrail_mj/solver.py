@@ -62,34 +62,37 @@ give 0.930 mm / 10.31 Hz at 1 ms, 0.921 mm / 10.33 Hz at 0.2 ms, 0.9215 mm / 10.
 ms (2-DOF reference, analysis/reference_2dof.py: 0.910 mm / 10.38 Hz). A plain trapezoidal
 rule rings on a creep mode stiffer than h/τ = 2 (amplification (1 − x/2)/(1 + x/2) < 0; the
 longitudinal/spin mode has τ ≈ m_eff V / k11, m_eff ≈ 443 kg, i.e. x ≈ 30 at 1 m/s, 1 ms):
-:func:`creep_theta` raises θ of such a wheel to 1 − 1/x (x its Gershgorin bound of h/τ), which
-keeps every mode's amplification in [0, 1) and leaves θ = 1/2 wherever x ≤ 2 (60 m/s: x ≈
-0.5). The saturation secant ε of a nonlinear law takes its creepages at the extrapolated
-mid-step velocity ``1.5 v − 0.5 v_prev`` (:data:`SECANT_EXTRAPOLATION`; with the start velocity
-it is first order: Shen–Hedrick–Elkins law, 60 m/s, 0.2 vs 0.1 ms amplitudes 0.6 % apart, 0.2 %
-with it; 1 ms vs 0.1 ms 3.0 % → 2.1 %, what is left being the event error below). Left first
-order, with computed sizes: the Hertz ellipse from the previous step's λ
-(λ varies by ±3 % over a 0.1 s cycle: the 1 ms lag changes k ∝ N^(2/3) by ~0.1 %), and the
-contact jumps of S1002/UIC60 (w jumps by ~10 mm at |y| ≈ 0.2 mm, four per cycle): the step
-where the point jumps uses the new contact for the whole step, an O(h) event error whose size
-depends on where the jump falls in the step. Measured at 60 m/s, amplitudes at 1, 0.8, 0.7,
-0.6, 0.5, 0.4, 0.3 ms: 0.930, 0.923, 0.937, 0.918, 0.908 (a period-2 cycle 0.911/0.906), 0.923,
-0.921 mm: a ±1.7 % scatter at h ≥ 0.5 ms about the converged 0.921 mm, 0.04 % at 0.2 ms
-(no trend in h: the mean over 0.4–1 ms is 0.923 mm). The 1 ms cycle agrees with 0.1 ms to
-0.98 % in amplitude and 0.22 % in frequency with the linear law, 2.1 % and 0.8 % with the
-Shen–Hedrick–Elkins law (1, 0.9, 0.8, 0.7, 0.6, 0.5, 0.4 ms: 0.874, 0.867, 0.861, 0.863, 0.840,
-0.852, 0.855 mm against 0.856 mm at 0.1 ms). Sub-stepping the jump steps by 10 (an experiment)
-did not help: switching the step size of a leapfrog shifts its half-step velocities by a h/2,
-itself an O(h) error at every switch. The mechanism is frequency locking: the cycle's period
-locks to a whole number of steps (1 ms: 96 steps at 59.8–59.9 m/s, 97 at 60.1–60.2 m/s, the
-amplitude jumping 4 % between them, 0.8976 → 0.9343 mm). ``jump_correction=True``
-(:mod:`wheelrail_mj.contact_jump`) adds the impulse the kicks around a jump miss, (1/2 − φ) h of
-the normal force's jump and of the creep rows' forcing jump, in the next step: the 1 ms cycle
-then agrees with 0.1 ms to 0.4 % / 0.1 % at 55 m/s (3.9 % without), 0.4 % at 60, < 0.8 % at 50,
-65, 70 m/s, and 1 ms transients at 45–60 m/s improve (linear law, 45 m/s: 7.3 % → 1.1 %);
-it is off by default because where the creep is stiff (30 m/s at 1 ms, h/τ ≈ 1.7–3 with the
-contact) a decaying transient gets worse (Shen–Hedrick–Elkins: 2.8 % → 4.9 %; the
-correction is only applied where h/τ ≤ 2 on both sides of the jump).
+:func:`creep_theta` raises θ of such a wheel to 1 − 2/x (x its Gershgorin bound of h/τ) where
+x > 4, which keeps every mode's amplification in (−1/3, 1) and leaves θ = 1/2 wherever x ≤ 4
+(60 m/s: x ≈ 0.5; :data:`CREEP_THETA_GUARD`). The saturation secant ε of a nonlinear law takes
+its creepages at the extrapolated mid-step velocity ``1.5 v − 0.5 v_prev``
+(:data:`SECANT_EXTRAPOLATION`; with the start velocity it is first order: Shen–Hedrick–Elkins
+law, 60 m/s, 0.2 vs 0.1 ms amplitudes 0.6 % apart, 0.2 % with it). Left first order, with
+computed sizes: the Hertz ellipse from the previous step's λ (λ varies by ±3 % over a 0.1 s
+cycle: the 1 ms lag changes k ∝ N^(2/3) by ~0.1 %).
+
+Contact jumps in time. The least-gap point of S1002/UIC60 jumps (w by ~10 mm at |y| ≈ 0.2 mm,
+four times per hunting cycle), and with it the creep forces (the rolling radius jumps by
+~0.1–0.2 mm: kN of longitudinal creep) and the normal's direction. A plain step sees the new
+point at the step end: an O(h) event error whose sign depends on where the jump falls in the
+step, and the cycle's period locks to a whole number of steps (1 ms, 60 m/s: 96 steps at
+59.8–59.9 m/s, 97 at 60.1–60.2 m/s, the amplitude jumping 4 % between them; at 1, 0.8, 0.7,
+0.6, 0.5 ms amplitudes 0.930, 0.923, 0.937, 0.918, 0.908 mm about the converged 0.9215 mm;
+55 m/s: 3.9 % at 1 ms). Sub-stepping the jump steps (an experiment) did not help: switching a
+leapfrog's step size shifts its half-step velocities by a h/2. :mod:`wheelrail_mj.contact_jump`
+(``jump_correction``, default) adds the impulse the kicks around the jump missed, (1/2 − φ) h
+of the normal force's jump and of the creep rows' forcing jump at one velocity (φ: where in the
+step, from the two minima's gap difference), in the next step. Measured (suspended S1002
+wheelset, linear law, 1 ms vs 0.1 ms, amplitude / frequency): 45 m/s 0.31 / 0.02 %, 50 0.71 /
+0.10, 55 0.41 / 0.11, 60 0.23 / 0.02, 65 0.31 / 0.04, 70 0.30 / 0.04 %; at 60 m/s 0.7, 0.5,
+0.3 ms within 0.2 % (tests/test_physics_timestep.py, tests/test_contact_jump.py). With the
+Shen–Hedrick–Elkins law 1.0 % at 60 m/s and 1.3 % at 55 m/s, converging at second order (55
+m/s: 0.9 % at 0.8 ms, 0.3 % at 0.5 ms, 0.08 % at 0.2 ms). 1 mm transients at 1 ms, largest
+deviation from 0.1 ms over 0.5 s in % of the largest value, without → with the correction and
+the stiff-mode guard of 1 − 2/x: 30 m/s SHE 3.3 → 1.0 (2.8 with the earlier guard 1 − 1/x, which
+made θ jump with the contact and the correction worse than none there), linear 3.8 → 0.8; 45
+m/s linear 2.8 → 1.4; 60 m/s SHE 8.5 → 2.0; 20 m/s SHE 0.9 → 1.3 (3.4 with the earlier
+guard).
 
 MuJoCo's solver tolerance is rescaled to the armature-free inertia
 (:func:`armature_free_tolerance`): a driven frame's 1e12 armature otherwise stops Newton before
@@ -187,14 +190,20 @@ SECANT_EXTRAPOLATION = 1.5
 _MIN_NORMAL_FOR_HERTZ = 1.0
 
 # θ of the creep rows F = −E J_t (θ v⁺ + (1 − θ) v) (module docstring, "Creep in time"): 1/2 is
-# the mid-step velocity of the leapfrog view (second order); creep_theta raises it to 1 − 1/x on
-# a creep mode stiffer than x = h/τ = 2 so that mode decays monotonically (L-stable limit).
+# the mid-step velocity of the leapfrog view (second order); creep_theta raises it to
+# 1 − CREEP_THETA_GUARD/x on a creep mode stiffer than x = h/τ = 2 CREEP_THETA_GUARD, where the
+# trapezoidal rule's amplification (1 − x/2)/(1 + x/2) passes −1/3: beyond, the mode's
+# amplification is −(g − 1)/(x + 1 − g), in (−1/3, 0) for g = 2 (it rings, damped 3× per step
+# at least, and vanishes as x grows). g = 1 (θ = 1 − 1/x, amplification 0, the earlier
+# guard) made θ jump with the contact at S1002 tread jumps where x crosses 2 (30 m/s at
+# 1 ms: x = 1.7 on one minimum, 3.0 on the other) and measured worse: 20 m/s, 1 ms, SHE law,
+# 1 mm transient 3.4 % of its amplitude from 0.1 ms, 0.9 % with g = 2.
 CREEP_THETA_MIN = 0.5
+CREEP_THETA_GUARD = _jit.THETA_GUARD
 # The contact-jump kick correction (contact_jump.py) is applied where the jumping wheel's creep
-# rows are trapezoidal on both sides of the jump: the Gershgorin bound x of its stiffest creep
-# mode h/τ at most 2, creep_theta's own limit for θ = 1/2 (beyond it θ rises, and with it the
-# correction, derived for one θ, was measured worse than none: contact_jump module docstring).
-JUMP_CORRECTION_MAX_STIFFNESS = 2.0
+# rows are trapezoidal (θ = 1/2) on both sides of the jump, i.e. where creep_theta leaves them
+# (x ≤ 2 CREEP_THETA_GUARD): the correction is derived for one θ.
+JUMP_CORRECTION_MAX_STIFFNESS = 2.0 * CREEP_THETA_GUARD
 _CREEP_THETA = {"trapezoidal": CREEP_THETA_MIN, "backward-euler": 1.0}
 
 _QUADRATIC = int(mujoco.mjtConstraintState.mjCNSTRSTATE_QUADRATIC)
@@ -371,10 +380,9 @@ class SolverOptions:
     # two-point contact: a wheel's second gap minimum within SECOND_CONTACT_WINDOW as a second
     # unilateral normal row (wheelrail_mj/second_contact.py); False: one point per wheel
     two_point: bool = True
-    # kick correction of single-point contact jumps within a step (wheelrail_mj/contact_jump.py;
-    # equality mode): second-order jump timing for hunting at 1 ms (off by default: it makes a
-    # 30 m/s decaying transient at 1 ms worse, see the module)
-    jump_correction: bool = False
+    # kick correction of single-point contact jumps within a step (wheelrail_mj/contact_jump.py):
+    # the impulse a jump within a step misses, so the event error is second order
+    jump_correction: bool = True
     beta: float = BAUMGARTE_BETA
     # fast=True: the compiled kernels of wheelrail_mj._solver_jit (same equations, round-off
     # differences); fast=False: the straightforward numpy path, kept as the reference.
@@ -1022,6 +1030,8 @@ class WheelRailSolver:
                 lam2[inj2] = N_all[self.n:]
             sc.flange_force, sc.flange_normal_force, sc.flange_w = self._second_records(
                 sec, lam2, ft2, *flange)
+            pre, F = self._contact_jump_args
+            self._track_jumps(d, pre, sc.normal_force, F, sec)
         d.xfrc_applied[:] = user  # what the user put there stays theirs
         if not self.frozen:
             self._qvel_prev = qvel_start
@@ -1762,8 +1772,10 @@ class WheelRailSolver:
         ) else np.empty(Jc.shape)
         self._jump_rows_spare = Jc_prev
         buf[...] = Jc
+        # (pre's C, eps, speed, Tw, Qw are this step's own arrays: kept without copies)
         self._jump_prev = (np.array(cp.w), np.array(cp.candidate_w), np.array(cp.candidate_gap),
-                           normal_wrench, held, self._creep_stiffness.copy())
+                           normal_wrench, held, self._creep_stiffness.copy(), pre["C"],
+                           pre["eps"] / pre["speed"], pre["Tw"], pre["Qw"] - wheel_com)
         if prev is None:
             return
         phi = _cj.jump_phase(prev[0], prev[1], prev[2], cp.w, cp.candidate_w, cp.candidate_gap,
@@ -1777,14 +1789,21 @@ class WheelRailSolver:
         jumped = np.flatnonzero(ok)
         if jumped.size == 0:
             return
-        # the creep rows' forcing jump, at one velocity: −E (J_new − J_old) v, E = ε C / V
+        # the creep rows' forcing jump at one velocity v: the creep force −E J_t v of the new
+        # contact (its rows, gains E = ε C / V, point and frame) minus the old contact's
         qvel = pre["qvel"]
-        dv = np.einsum("nkv,v->nk", Jc[jumped] - Jc_prev[jumped], qvel)
-        gain = pre["eps"][jumped] / pre["speed"][jumped]
-        forcing = np.zeros((self.n, 3))
-        forcing[jumped] = -gain[:, None] * np.einsum("nij,nj->ni", pre["C"][jumped], dv)
-        creep_wrench = _cj.contact_wrenches(np.zeros(self.n), forcing, pre["nw"], pre["Tw"],
-                                            pre["Qw"], wheel_com)[1]
+        j = jumped
+        f_new = -np.einsum("nij,nj->ni", (pre["eps"][j] / pre["speed"][j])[:, None, None]
+                           * pre["C"][j], np.einsum("nkv,v->nk", Jc[j], qvel))
+        f_old = -np.einsum("nij,nj->ni", prev[7][j, None, None] * prev[6][j],
+                           np.einsum("nkv,v->nk", Jc_prev[j], qvel))
+        zero = np.zeros(j.size)
+        creep_wrench = np.zeros((self.n, 6))
+        creep_wrench[j] = (
+            _cj.contact_wrenches(zero, f_new, pre["nw"][j], pre["Tw"][j], pre["Qw"][j],
+                                 wheel_com[j])[1]
+            - _cj.contact_wrenches(zero, f_old, pre["nw"][j], prev[8][j], prev[9][j],
+                                   np.zeros((j.size, 3)))[1])
         only = np.full(self.n, np.nan)
         only[jumped] = phi[jumped]
         self._jump_kick = _cj.kick_correction(only, theta, normal_wrench - prev[3],
@@ -2121,6 +2140,7 @@ class WheelRailSolver:
         Ff, FNf, wf = self._flange(d, pre)
         self._apply_flange(d, Ff)
         ft2 = self._apply_second_friction(d, sec)
+        self._apply_jump_kick(d)
         a0e, He, Pe = self._a0_and_maps(m, d, h)
         candidate = self._contact_candidates(pre, gap, h)
         cand2 = None if sec is None else self._second_candidates(sec, pre["qvel"], h)
@@ -2193,6 +2213,7 @@ class WheelRailSolver:
         # the second contacts' records are completed after mj_step2 (step), with MuJoCo's
         # normal forces of the final solve, like the main contacts'
         self._contact_second = (sec, inj2, ft2, (Ff, FNf, wf))
+        self._contact_jump_args = (pre, F)  # the jump tracking needs MuJoCo's normal forces
         # the normal force is MuJoCo's solution with the creep forces present: read after step2
         return self._record(pre, N_now, F, Ff, FNf, wf, np.zeros(self.n, dtype=bool), gap)
 
@@ -2261,10 +2282,11 @@ def creep_theta(EJG: np.ndarray, theta_min: float) -> np.ndarray:
 
     Returns
     -------
-    (3n,)               θ_w = max(θ_min, 1 − 1/x_w) on the three rows of wheel w, with x_w the
-                        Gershgorin bound (largest absolute row sum over the wheel's rows) of the
-                        step's stiffest creep mode h/τ: the amplification (1 − (1 − θ) x)/(1 + θ x)
-                        of a creep mode then stays in [0, 1) for every x (no ringing).
+    (3n,)               θ_w = max(θ_min, 1 − g/x_w) on the three rows of wheel w (g =
+                        :data:`CREEP_THETA_GUARD`), with x_w the Gershgorin bound (largest
+                        absolute row sum over the wheel's rows) of the step's stiffest creep mode
+                        h/τ: the amplification (1 − (1 − θ) x)/(1 + θ x) of a creep mode then
+                        stays in (−1/3, 1) for every x (at most a ringing damped 3× per step).
     """
     return creep_theta_of(creep_stiffness(EJG), theta_min)
 
@@ -2277,7 +2299,7 @@ def creep_stiffness(EJG: np.ndarray) -> np.ndarray:
 
 def creep_theta_of(x: np.ndarray, theta_min: float) -> np.ndarray:
     """θ (3n,) of :func:`creep_theta` from the wheels' stiffness bounds x (n,)."""
-    th = np.maximum(theta_min, 1.0 - 1.0 / np.maximum(x, 1e-300))
+    th = np.maximum(theta_min, 1.0 - CREEP_THETA_GUARD / np.maximum(x, 1e-300))
     return np.repeat(np.minimum(th, 1.0), 3)
 
 

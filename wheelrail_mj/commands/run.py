@@ -31,9 +31,9 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--on-lift", choices=("stop", "release"), default="stop")
     p.add_argument("--single-point", action="store_true",
                    help="one contact point per wheel (no two-point tread + flange contact)")
-    p.add_argument("--jump-correction", action="store_true",
-                   help="correct the impulse of contact-point jumps within a step (hunting "
-                        "studies at 1 ms; wheelrail_mj/contact_jump.py)")
+    p.add_argument("--no-jump-correction", action="store_true",
+                   help="leave the impulse of contact-point jumps within a step uncorrected "
+                        "(wheelrail_mj/contact_jump.py; for time-step studies)")
     p.add_argument("--lateral", type=float, default=0.0,
                    help="initial lateral offset [m] of the vehicle's root (a perturbation)")
     p.add_argument("--record-every", type=int, default=1)
@@ -60,7 +60,7 @@ def run(args: argparse.Namespace) -> int:
                      creep_law=args.law, implicit_creep=not args.explicit_creep,
                      on_lift=args.on_lift, record_every=args.record_every,
                      two_point=not getattr(args, "single_point", False),
-                     jump_correction=getattr(args, "jump_correction", False))
+                     jump_correction=not getattr(args, "no_jump_correction", False))
     if args.lateral:
         _offset_lateral(sim, args.lateral)
     out = Path(args.out)
