@@ -22,7 +22,6 @@ from wheelrail_mj.simulation import Simulation
 MODEL = Path(__file__).resolve().parents[1] / "models" / "wheelset" / "wheelset_suspended.xml"
 Y0 = 0.006  # m, large initial offset: near flange contact (flangeway clearance ~7 mm)
 DT = 1e-3
-DT_MODEL_VS_MODEL = 2e-4  # the 2-DOF comparison (test_two_dof_reference_matches_limit_cycle)
 # Fractions of the linear critical speed v_c (computed below). The coarse study
 # (benchmarks/studies.py, measured once: cycles at 48 m/s and above, decay at 40 m/s; v_c ≈ 109
 # at 1 ms with the trapezoidal creep rows, 110.5 at 0.2 ms; backward Euler gave 104 / 109)
@@ -81,17 +80,14 @@ def test_two_dof_reference_matches_limit_cycle():
     S1002/UIC60 geometry (Δr, γ, roll and height vs y from the kinematic analysis), the same
     Kalker coefficients (linear creep law, Hertz at each contact point) and spin creep gives
     the MuJoCo model's limit-cycle amplitude and frequency to 5 % (issue) at three speeds.
-    Both with the linear creep law (the issue's 'linear creep'), MuJoCo at 0.2 ms (trapezoidal
-    creep): model against model, with the time-step error far below the tolerance (0.04 %,
-    solver.py "Creep in time"). At 1 ms the cycle's period locks to a whole number of steps at
-    the contact jumps, and at 55 m/s two cycles coexist: 0.712 mm / 10.42 Hz and 0.73 mm /
-    10.31 Hz (96 and 97 steps per period), +2 % and +5 % from the 2-DOF's 0.698 mm; which one a
-    run reaches depends on its transient (from 6 mm: the second). The 1 ms accuracy is
-    test_physics_timestep.py's subject. Speeds 55–65 m/s: above the 2-DOF's limit
-speed and below the speed where its cycle leaves the tread (at 70 m/s it grows past the
-    8 mm table, the 2-DOF has no flange; MuJoCo stays at 1.45 mm). The remaining difference
-    (measured +2.3 % amplitude at 60 m/s) is the normal-load variation the 2-DOF leaves out
-    (Hertz at the static load there, at λ in MuJoCo) plus the contact-jump event error."""
+    Both with the linear creep law (the issue's 'linear creep'), MuJoCo at the production step
+    of 1 ms (trapezoidal creep rows, contact jumps corrected to second order: 1 ms agrees with
+    0.1 ms to 0.4 % here, test_physics_timestep.py). Speeds 55–65 m/s: above the 2-DOF's limit
+    speed and below the speed where its cycle leaves the tread (at 70 m/s it grows past the
+    8 mm table, the 2-DOF has no flange; MuJoCo stays at 1.46 mm). Measured: amplitude +1.8,
+    +1.4, +1.0 %, frequency −0.7, −0.5, −0.3 % at 55, 60, 65 m/s; the difference is mainly the
+    normal-load variation the 2-DOF leaves out (Hertz at the static load there, at λ in MuJoCo).
+    """
     from wheelrail_mj.analysis.reference_2dof import Wheelset2Dof, wheelset_tables
     from wheelrail_mj.profiles import load_rail_profile, load_wheel_profile
     from wheelrail_mj.wheelset import wheelset_setup
@@ -109,7 +105,7 @@ speed and below the speed where its cycle leaves the tread (at 70 m/s it grows p
         sol = ref.simulate(V, Y0, 1.2, tables=tab, roll_inertia=I_yaw, max_step=1e-3,
                            rtol=1e-7)
         a_ref, f_ref = cycles(sol.t, sol.y[0]).last(3)
-        sim = Simulation(MODEL, speed=V, dt=DT_MODEL_VS_MODEL, creep_law="linear")
+        sim = Simulation(MODEL, speed=V, dt=DT, creep_law="linear")
         sim.data.qpos[3] = Y0
         sim.settle()
         r = sim.run(1.2, progress=False)
