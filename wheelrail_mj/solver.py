@@ -60,7 +60,8 @@ first order: on the suspended S1002/UIC60 wheelset at 60 m/s (linear creep, 6 mm
 limit cycle is 1.157 mm / 9.52 Hz at 1 ms, 0.969 mm / 10.14 Hz at 0.2 ms; the trapezoidal rows
 give 0.930 mm / 10.31 Hz at 1 ms (0.922 mm / 10.33 Hz with the contact-jump correction
 below), 0.921 mm / 10.33 Hz at 0.2 ms, 0.9215 mm / 10.33 Hz at 0.1 ms (2-DOF reference,
-analysis/reference_2dof.py: 0.910 mm / 10.38 Hz). A plain trapezoidal rule rings on a creep mode stiffer than h/τ = 2 (amplification (1 − x/2)/(1 + x/2) < 0; the
+analysis/reference_2dof.py: 0.910 mm / 10.38 Hz). A plain trapezoidal rule rings on a creep
+mode stiffer than h/τ = 2 (amplification (1 − x/2)/(1 + x/2) < 0; the
 longitudinal/spin mode has τ ≈ m_eff V / k11, m_eff ≈ 443 kg, i.e. x ≈ 30 at 1 m/s, 1 ms):
 :func:`creep_theta` raises θ of such a wheel to 1 − 2/x (x its Gershgorin bound of h/τ) where
 x > 4, which keeps every mode's amplification in (−1/3, 1) and leaves θ = 1/2 wherever x ≤ 4
