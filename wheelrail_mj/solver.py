@@ -534,10 +534,8 @@ class WheelRailSolver:
         # linearisation (analysis/stability.py): keep λ_prev (Hertz) and the engaged set fixed
         self.frozen = False
         self._qvel_prev: np.ndarray | None = None
-        self._jump_prev: tuple | None = None  # contact_jump: last step's minima and wrench
+        self._jump_state: dict | None = None  # contact_jump: what the last step kept
         self._jump_kick: np.ndarray | None = None
-        self._jump_rows: np.ndarray | None = None  # last step's creep rows J_t (n, 3, nv)
-        self._jump_rows_spare: np.ndarray | None = None
         # h/τ of each wheel's stiffest creep mode in the last solve (creep_theta's Gershgorin
         # bound x; the jump correction's validity)
         self._creep_stiffness = np.zeros(n)
@@ -1749,66 +1747,74 @@ class WheelRailSolver:
     def _track_jumps(self, d: mujoco.MjData, pre: dict, lam: np.ndarray, F: np.ndarray,
                      sec: dict | None) -> None:
         """Find the wheels whose single contact point jumped since the last step, and the
-        kick correction of the next step (:func:`wheelrail_mj.contact_jump.kick_correction`)."""
+        kick correction of the next step (:func:`wheelrail_mj.contact_jump.kick_correction`).
+
+        Every step keeps what a jump in the next one needs: the points' w and the minima (in
+        buffers), the creep rows (a buffer: a view of the reused row buffer on the fast path),
+        and references to this step's own arrays (λ, frames, points, creep gains)."""
         if self.frozen or not self.options.jump_correction:
             return
         cp = pre["cp"]
-        held = np.zeros(self.n, dtype=bool)
-        if sec is not None:
-            held[sec["wheel"]] = True
         Jc = pre["Jc"]
+        st = self._jump_state
+        if (st is None or st["Jc"].shape != Jc.shape
+                or st["cw"].shape != np.shape(cp.candidate_w)):
+            st = self._jump_state = dict(
+                w=np.empty(self.n), cw=np.empty(np.shape(cp.candidate_w)),
+                cg=np.empty(np.shape(cp.candidate_gap)), x=np.empty(self.n),
+                Jc=np.empty(Jc.shape), ref=None)
         wheel_com = np.asarray(d.xipos)[self.wheel_body]
-        normal_wrench = _cj.contact_wrenches(lam, np.zeros((self.n, 3)), pre["nw"], pre["Tw"],
-                                             pre["Qw"], wheel_com)[0]
-        prev = self._jump_prev
-        buf = self._jump_rows
-        if buf is None or buf.shape != Jc.shape:
-            buf = self._jump_rows = np.empty(Jc.shape)
-            prev = None
-        # two buffers in turn: last step's rows stay while this step's are kept (Jc is a view
-        # of the reused row buffer on the fast path)
-        Jc_prev = buf
-        buf = self._jump_rows = self._jump_rows_spare if (
-            self._jump_rows_spare is not None and self._jump_rows_spare.shape == Jc.shape
-        ) else np.empty(Jc.shape)
-        self._jump_rows_spare = Jc_prev
-        buf[...] = Jc
-        # (pre's C, eps, speed, Tw, Qw are this step's own arrays: kept without copies)
-        self._jump_prev = (np.array(cp.w), np.array(cp.candidate_w), np.array(cp.candidate_gap),
-                           normal_wrench, held, self._creep_stiffness.copy(), pre["C"],
-                           pre["eps"] / pre["speed"], pre["Tw"], pre["Qw"] - wheel_com)
-        if prev is None:
-            return
-        phi = _cj.jump_phase(prev[0], prev[1], prev[2], cp.w, cp.candidate_w, cp.candidate_gap,
-                             held=held | prev[4])
+        ref = st["ref"]
+        if ref is not None:
+            moved = np.abs(cp.w - st["w"]) > _cj.JUMP_MIN_DW
+            if moved.any():
+                self._jump_kick = self._jump_kick_of(pre, lam, sec, st, wheel_com)
+        np.copyto(st["w"], cp.w)
+        np.copyto(st["cw"], cp.candidate_w)
+        np.copyto(st["cg"], cp.candidate_gap)
+        np.copyto(st["x"], self._creep_stiffness)
+        np.copyto(st["Jc"], Jc)
+        st["ref"] = (lam, pre["nw"], pre["Qw"], wheel_com, pre["Tw"], pre["C"], pre["eps"],
+                     pre["speed"], None if sec is None else sec["wheel"])
+
+    def _jump_kick_of(self, pre: dict, lam: np.ndarray, sec: dict | None, st: dict,
+                      wheel_com: np.ndarray) -> np.ndarray | None:
+        """The kick correction of this step's jumps against the last step's state ``st``."""
+        cp = pre["cp"]
+        lam0, nw0, Qw0, com0, Tw0, C0, eps0, speed0, sec0 = st["ref"]
+        held = np.zeros(self.n, dtype=bool)
+        for wheels in (sec0, None if sec is None else sec["wheel"]):
+            if wheels is not None:
+                held[wheels] = True
+        phi = _cj.jump_phase(st["w"], st["cw"], st["cg"], cp.w, cp.candidate_w,
+                             cp.candidate_gap, held=held)
         # only where the creep rows are trapezoidal on both sides (JUMP_CORRECTION_MAX_STIFFNESS)
-        theta = np.full(self.n, CREEP_THETA_MIN)
-        stiff = np.maximum(self._creep_stiffness, prev[5])
+        stiff = np.maximum(self._creep_stiffness, st["x"])
         ok = np.isfinite(phi) & (lam > 0) & (stiff <= JUMP_CORRECTION_MAX_STIFFNESS)
-        if not self.options.implicit_creep:
-            ok[:] = False
-        jumped = np.flatnonzero(ok)
-        if jumped.size == 0:
-            return
+        j = np.flatnonzero(ok) if self.options.implicit_creep else np.zeros(0, dtype=int)
+        if j.size == 0:
+            return None
+        zero = np.zeros(j.size)
+        nothing = np.zeros((j.size, 3))
+        normal_jump = (
+            _cj.contact_wrenches(lam[j], nothing, pre["nw"][j], pre["Tw"][j], pre["Qw"][j],
+                                 wheel_com[j])[0]
+            - _cj.contact_wrenches(lam0[j], nothing, nw0[j], Tw0[j], Qw0[j], com0[j])[0])
         # the creep rows' forcing jump at one velocity v: the creep force −E J_t v of the new
         # contact (its rows, gains E = ε C / V, point and frame) minus the old contact's
         qvel = pre["qvel"]
-        j = jumped
         f_new = -np.einsum("nij,nj->ni", (pre["eps"][j] / pre["speed"][j])[:, None, None]
-                           * pre["C"][j], np.einsum("nkv,v->nk", Jc[j], qvel))
-        f_old = -np.einsum("nij,nj->ni", prev[7][j, None, None] * prev[6][j],
-                           np.einsum("nkv,v->nk", Jc_prev[j], qvel))
-        zero = np.zeros(j.size)
-        creep_wrench = np.zeros((self.n, 6))
-        creep_wrench[j] = (
+                           * pre["C"][j], np.einsum("nkv,v->nk", pre["Jc"][j], qvel))
+        f_old = -np.einsum("nij,nj->ni", (eps0[j] / speed0[j])[:, None, None] * C0[j],
+                           np.einsum("nkv,v->nk", st["Jc"][j], qvel))
+        creep_jump = (
             _cj.contact_wrenches(zero, f_new, pre["nw"][j], pre["Tw"][j], pre["Qw"][j],
                                  wheel_com[j])[1]
-            - _cj.contact_wrenches(zero, f_old, pre["nw"][j], prev[8][j], prev[9][j],
-                                   np.zeros((j.size, 3)))[1])
-        only = np.full(self.n, np.nan)
-        only[jumped] = phi[jumped]
-        self._jump_kick = _cj.kick_correction(only, theta, normal_wrench - prev[3],
-                                              creep_wrench)
+            - _cj.contact_wrenches(zero, f_old, nw0[j], Tw0[j], Qw0[j], com0[j])[1])
+        kick = np.zeros((self.n, 6))
+        kick[j] = _cj.kick_correction(phi[j], np.full(j.size, CREEP_THETA_MIN), normal_jump,
+                                      creep_jump)
+        return kick
 
     def _contact_candidates(self, pre: dict, gap: np.ndarray, h: float) -> np.ndarray:
         """Wheels whose main normal row may be active at the end of this step: the engaged
