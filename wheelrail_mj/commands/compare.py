@@ -26,7 +26,8 @@ Metrics (per mode, over the records after :data:`SETTLE_TIME`):
   half (< 1 damped, ≈ 1 kinematic, > 1 growing: hunting);
 * attack angle: max |attack angle| of any wheel over the last half;
 * speed loss: 1 − V_end / V_start of the mean wheel speed;
-* gap: max |h1| (equality/contact) or the max penetration (native);
+* gap: max |h1| (equality/contact) or the max penetration (native) over the records of wheels
+  that carry load (N > 0): the constraint's error (a tread lifted in two-point contact is not);
 * cost: wall time per step, real-time factor: of ``Simulation.run`` (its recording included)
   for equality/contact, of ``mj_step`` alone for native (its Python recording is not part of
   the mode's cost).
@@ -359,7 +360,9 @@ def metrics(series: dict[str, Any]) -> dict[str, float]:
         "amplitude_ratio": a1 / a0 if a0 > 0 else math.nan,
         "attack_angle_rad": float(np.max(np.abs(att[half:]))),
         "speed_loss": float(1.0 - v[-1] / v[keep][0]),
-        "gap_m": float(np.nanmax(np.abs(np.asarray(series["gap"])[keep]))),
+        "gap_m": float(np.nanmax(np.where(np.asarray(series["normal_force"])[keep] > 0,
+                                          np.abs(np.asarray(series["gap"])[keep]), np.nan),
+                                 initial=0.0)),
         "us_per_step": 1e6 * wall / max(steps, 1),
         "real_time_factor": sim_time / wall if wall > 0 else math.nan,
     }
@@ -446,7 +449,7 @@ def plot_series(series: dict[str, dict[str, Any]], path: Path, title: str = "") 
 
     After :data:`SETTLE_TIME`, decimated to :data:`PLOT_POINTS` per line. Leading wheelset's
     lateral displacement and attack angle, wheel 0's normal force (its scatter), forward speed,
-    constraint gap (|h1| or native penetration, max over wheels).
+    constraint gap (|h1| or native penetration, max over wheels carrying load).
     """
     import matplotlib
 
@@ -471,7 +474,9 @@ def plot_series(series: dict[str, dict[str, Any]], path: Path, title: str = "") 
         ax[2].plot(x, np.asarray(s["normal_force"])[:, 0] / 1e3, lw=lw)
         v = np.asarray(s["speed"])
         ax[3].plot(x, v.mean(axis=1) if v.ndim == 2 else v, lw=lw)
-        ax[4].plot(x, 1e6 * np.nanmax(np.abs(np.asarray(s["gap"])), axis=1), lw=lw)
+        carrying = np.where(np.asarray(s["normal_force"]) > 0, np.abs(np.asarray(s["gap"])),
+                            0.0)
+        ax[4].plot(x, 1e6 * np.nanmax(carrying, axis=1), lw=lw)
     ax[0].set_ylabel("lateral y,\nleading ws [mm]")
     ax[1].set_ylabel("attack angle,\nleading ws [mrad]")
     ax[2].set_ylabel("normal force,\nwheel 0 [kN]")
