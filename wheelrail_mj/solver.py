@@ -1029,8 +1029,7 @@ class WheelRailSolver:
                 lam2[inj2] = N_all[self.n:]
             sc.flange_force, sc.flange_normal_force, sc.flange_w = self._second_records(
                 sec, lam2, ft2, *flange)
-            pre, F = self._contact_jump_args
-            self._track_jumps(d, pre, sc.normal_force, F, sec)
+            self._track_jumps(d, self._contact_jump_pre, sc.normal_force, sec)
         d.xfrc_applied[:] = user  # what the user put there stays theirs
         if not self.frozen:
             self._qvel_prev = qvel_start
@@ -1729,7 +1728,7 @@ class WheelRailSolver:
             w_check[sec["wheel"][active2]] = sec["w"][active2]
         self._check_derail(d, gap, w_check)
         self._apply(d, pre, lam, F)
-        self._track_jumps(d, pre, np.where(active, lam, 0.0), F, sec)
+        self._track_jumps(d, pre, np.where(active, lam, 0.0), sec)
         Ff, FNf, wf = self._apply_second(d, sec, lam2, ft2, Ff, FNf, wf)
         if not self.frozen:
             self.normal_prev = np.where(self.engaged, lam, 0.0)
@@ -1744,7 +1743,7 @@ class WheelRailSolver:
             return
         np.add.at(d.xfrc_applied, self.wheel_body, kick)
 
-    def _track_jumps(self, d: mujoco.MjData, pre: dict, lam: np.ndarray, F: np.ndarray,
+    def _track_jumps(self, d: mujoco.MjData, pre: dict, lam: np.ndarray,
                      sec: dict | None) -> None:
         """Find the wheels whose single contact point jumped since the last step, and the
         kick correction of the next step (:func:`wheelrail_mj.contact_jump.kick_correction`).
@@ -2220,7 +2219,7 @@ class WheelRailSolver:
         # the second contacts' records are completed after mj_step2 (step), with MuJoCo's
         # normal forces of the final solve, like the main contacts'
         self._contact_second = (sec, inj2, ft2, (Ff, FNf, wf))
-        self._contact_jump_args = (pre, F)  # the jump tracking needs MuJoCo's normal forces
+        self._contact_jump_pre = pre  # the jump tracking needs MuJoCo's normal forces (step)
         # the normal force is MuJoCo's solution with the creep forces present: read after step2
         return self._record(pre, N_now, F, Ff, FNf, wf, np.zeros(self.n, dtype=bool), gap)
 
