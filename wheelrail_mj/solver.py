@@ -1641,7 +1641,7 @@ class WheelRailSolver:
                     base = r_src if r_src is not Jn else Jn[idx_n]
                     r_src = np.ascontiguousarray(np.concatenate([base, extra[1]]))
                     r_idx = np.concatenate([np.arange(kn), np.full(3 * n, -1)]).astype(np.int64)
-            sol, dq = _sp.solve_system_sparse(
+            sol, dq = _sp.solve_system_chain(
                 d.qLD, d.qLDiagInv, d.M, rownnz, rowadr, colind, dofpar, doftree, ntree,
                 nefc, self._sparse, d.efc_J_rownnz, d.efc_J_rowadr, d.efc_J_colind, d.efc_J,
                 d.efc_D, d.efc_state, _QUADRATIC, self._damping, bool(use_damping), float(h),
