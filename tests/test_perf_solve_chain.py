@@ -1,8 +1,9 @@
 """The sparse solve's chain-wise kernel (``_solver_sparse.solve_system_chain``, the fast path's
 solve) against the kernel it replaced (``solve_system_sparse``, the previous round's Woodbury
-solve, itself tested against the dense-H kernel in test_perf_paths.py) on the same inputs:
-the same equations in another order of floating-point operations (issue 7, accuracy not
-traded)."""
+solve, itself tested against the dense-H kernel in test_perf_paths.py) on the same inputs,
+and the common step's one-call solve (``solve_common``: inputs, solve, scatter) against the
+same with its inputs formed in numpy: the same equations in another order of floating-point
+operations (issue 7, accuracy not traded)."""
 
 from __future__ import annotations
 
@@ -28,23 +29,41 @@ MODELS = ROOT / "models"
 REL = 1e-8
 
 
-def _capture(sim: Simulation, steps: int) -> list:
-    """The arguments of the fast path's last sparse-solve call after ``steps`` steps."""
-    got: list = []
-    kernel = sp.solve_system_chain
+def _capture(sim: Simulation, steps: int) -> dict:
+    """The arguments (by name) of the fast path's last common-step solve
+    (``_solver_sparse.solve_common``) after ``steps`` steps."""
+    got: dict = {}
+    kernel = sp.solve_common
+    code = kernel.py_func.__code__
+    names = code.co_varnames[: code.co_argcount]
 
     def spy(*a):
-        got[:] = [np.array(x, copy=True) if isinstance(x, np.ndarray) else x for x in a]
+        got.clear()
+        got.update({k: np.array(x, copy=True) if isinstance(x, np.ndarray) else x
+                    for k, x in zip(names, a, strict=True)})
         return kernel(*a)
 
-    solver_mod._sp.solve_system_chain = spy
+    solver_mod._sp.solve_common = spy
     try:
         for _ in range(steps):
             sim.step()
     finally:
-        solver_mod._sp.solve_system_chain = kernel
-    assert got, "the sparse solve was not called"
+        solver_mod._sp.solve_common = kernel
+    assert got, "the common-step solve was not called"
     return got
+
+
+def _chain_args(c: dict) -> list:
+    """solve_system_chain's arguments from solve_common's: E and b_normal formed here in numpy
+    (E = ε C / V on the rows in contact, b = −β g cos α / h: solve_inputs_kernel's equations)."""
+    gain = np.where(c["in_contact"] & c["creep"], c["eps"] / c["speed"], 0.0)
+    E = c["C"] * gain[:, None, None]
+    i = c["idx_n"]
+    b = -c["beta"] * (c["gap"][i] * c["cos_a"][i]) / c["h"]
+    code = sp.solve_system_chain.py_func.__code__
+    names = code.co_varnames[: code.co_argcount]
+    extra = {"kn": int(i.size), "b_normal": b, "E": E}
+    return [extra[k] if k in extra else c[k] for k in names]
 
 
 def _close(a: np.ndarray, b: np.ndarray) -> bool:
@@ -91,6 +110,26 @@ def _variants(args: list) -> list[list]:
     return out
 
 
+def _check_common(c: dict) -> None:
+    """solve_common (one call: inputs, solve, scatter) against solve_system_sparse with the
+    inputs and the scatter in numpy."""
+    n = c["eps"].size
+    args = _chain_args(c)
+    s1, d1 = sp.solve_system_sparse(*[x.copy() if isinstance(x, np.ndarray) else x
+                                      for x in args])
+    cc = {k: x.copy() if isinstance(x, np.ndarray) else x for k, x in c.items()}
+    dq, negative = sp.solve_common(*cc.values())
+    kn = c["idx_n"].size
+    lam = np.zeros(n)
+    lam[c["idx_n"]] = s1[:kn]
+    assert _close(cc["lam"], lam)
+    assert _close(cc["F"], s1[kn:].reshape(n, 3))
+    assert _close(dq, d1)
+    assert negative == bool((s1[:kn] < 0).any())
+    if c["solve_a0"]:
+        assert (cc["efc_state"][: c["nefc"]] == c["quadratic"]).all()
+
+
 @pytest.mark.parametrize("model", ["wheelset/wheelset_suspended.xml", "bas2000/bas2000.xml",
                                    "tramway2000/scene.xml"])
 def test_chain_solve_matches_sparse(model: str) -> None:
@@ -98,7 +137,9 @@ def test_chain_solve_matches_sparse(model: str) -> None:
     # (Tramway 2000: nv = 69, 16 loop rows)
     sim = Simulation(MODELS / model, speed=10.0, dt=1e-3, on_lift="release")
     assert sim.solver.sparse_solve
-    for args in _variants(_capture(sim, 30)):
+    c = _capture(sim, 30)
+    _check_common(c)
+    for args in _variants(_chain_args(c)):
         _compare(args)
 
 
@@ -118,5 +159,7 @@ def test_chain_solve_matches_sparse_islands() -> None:
         path.write_text(mod.build_train(2))
         sim = Simulation(path, speed=5.0, dt=1e-3, on_lift="release")
     assert sim.solver._Mlayout[5] >= 2
-    for args in _variants(_capture(sim, 10)):
+    c = _capture(sim, 10)
+    _check_common(c)
+    for args in _variants(_chain_args(c)):
         _compare(args)

@@ -1193,3 +1193,56 @@ def solve_system_chain(LD, LDinv, Mvals, rownnz, rowadr, colind, dof_parent, dof
         for j in range(nv):
             dq[j] += a0[j]
     return sol, dq
+
+
+@_jit
+def solve_common(in_contact, creep, eps, speed, C, gap, cos_a, idx_n, beta,
+                 LD, LDinv, Mvals, rownnz, rowadr, colind, dof_parent, dof_tree, ntree,
+                 nefc, sparse, efc_rownnz, efc_rowadr, efc_colind, efc_J, efc_D,
+                 efc_state, quadratic, damping, use_damping, h, a0, qvel, Fsrc, f_idx,
+                 Rsrc, r_idx, row_body, chain_adr, chain_len, chain_dofs, implicit,
+                 Jc_qvel, theta_min, want_dqacc, efc_force, solve_a0, qacc_smooth,
+                 efc_aref, stiffness_out, lam, F):
+    """The common step's solve as one call: the inputs of ``_solver_jit.solve_inputs_kernel``
+    (E = ε C / V on the rows in contact, b = −β g cos α / h on the main normal rows
+    ``idx_n``), :func:`solve_system_chain`, the solution scattered into ``lam`` (n,) (zero off
+    ``idx_n``) and ``F`` (n, 3), and MuJoCo's rows marked quadratic where a0 was solved here
+    (``solve_a0``: the state mj_step2 would leave).
+
+    Returns
+    -------
+    dq : (nv,)        as :func:`solve_system_chain`
+    negative : bool   whether a main row of ``idx_n`` pulls (λ < 0): the active set changes
+    """
+    n = eps.shape[0]
+    kn = idx_n.shape[0]
+    E = np.empty((n, 3, 3))
+    for i in range(n):
+        g = eps[i] / speed[i] if (in_contact[i] and creep) else 0.0
+        for a in range(3):
+            for b in range(3):
+                E[i, a, b] = C[i, a, b] * g
+    b_normal = np.empty(kn)
+    for r in range(kn):
+        i = idx_n[r]
+        b_normal[r] = -beta * (gap[i] * cos_a[i]) / h
+    sol, dq = solve_system_chain(
+        LD, LDinv, Mvals, rownnz, rowadr, colind, dof_parent, dof_tree, ntree, nefc, sparse,
+        efc_rownnz, efc_rowadr, efc_colind, efc_J, efc_D, efc_state, quadratic, damping,
+        use_damping, h, a0, qvel, Fsrc, f_idx, Rsrc, r_idx, row_body, chain_adr, chain_len,
+        chain_dofs, kn, b_normal, E, implicit, Jc_qvel, theta_min, want_dqacc, efc_force,
+        solve_a0, qacc_smooth, efc_aref, stiffness_out)
+    if solve_a0:
+        for r in range(nefc):
+            efc_state[r] = quadratic
+    negative = False
+    for i in range(n):
+        lam[i] = 0.0
+    for r in range(kn):
+        lam[idx_n[r]] = sol[r]
+        if sol[r] < 0.0:
+            negative = True
+    for i in range(n):
+        for a in range(3):
+            F[i, a] = sol[kn + 3 * i + a]
+    return dq, negative

@@ -1670,6 +1670,49 @@ class WheelRailSolver:
         lam[idx_n] = sol[: idx_n.size]
         return lam, sol[kn:].reshape(n, 3), sol[idx_n.size: kn]
 
+    def _solve_common_fast(self, pre: dict, a0, use_damping, h: float, act: np.ndarray):
+        """:meth:`_solve_system_fast` of the common step (main rows ``act`` only, no fixed
+        normal forces, no second contacts, the sparse solve) as one compiled call
+        (:func:`_solver_sparse.solve_common`). Returns (λ (n,), F (n, 3), whether a row of
+        ``act`` pulls)."""
+        n = self.n
+        d = self._data
+        key = act.tobytes()
+        ix = self._solve_idx.get(key)
+        if ix is None:
+            if len(self._solve_idx) > 64:  # bounded: a run visits a handful of patterns
+                self._solve_idx.clear()
+            idx_n = np.flatnonzero(act)
+            ix = self._solve_idx[key] = (
+                idx_n, np.concatenate([self.carrier_body[idx_n], self._row_body[n: 4 * n]]),
+                np.concatenate([idx_n, self._creep_rows]),
+                np.concatenate([np.arange(idx_n.size), self._no_rate[idx_n.size:]]))
+        idx_n, row_body, f_idx, r_idx = ix
+        Jn = pre["Jn"]
+        r_src = pre["Jn_rate"]
+        if r_src is Jn:
+            r_idx = self._no_rate
+        else:
+            r_src = np.ascontiguousarray(r_src[idx_n])
+        # the shortcut needs MuJoCo's whole response: only equality rows (no active set)
+        short = self.euler_shortcut and d.nefc == d.ne
+        rownnz, rowadr, colind, dofpar, doftree, ntree = self._Mlayout
+        lam = np.empty(n)
+        F = np.empty((n, 3))
+        opt = self.options
+        dq, negative = _sp.solve_common(
+            act, bool(opt.creep), pre["eps"], pre["speed"], pre["C"], pre["cp"].gap,
+            pre["cos_a"], idx_n, float(opt.beta),
+            d.qLD, d.qLDiagInv, d.M, rownnz, rowadr, colind, dofpar, doftree, ntree,
+            d.nefc, self._sparse, d.efc_J_rownnz, d.efc_J_rowadr, d.efc_J_colind, d.efc_J,
+            d.efc_D, d.efc_state, _QUADRATIC, self._damping,
+            bool(use_damping), float(h), a0, pre["qvel"], self._rows,
+            f_idx, r_src, r_idx[: f_idx.size], row_body, *self._chains,
+            bool(opt.implicit_creep), pre["Jc_qvel"], self._theta_min, short, d.efc_force,
+            self._solve_a0, d.qacc_smooth, d.efc_aref, self._creep_stiffness, lam, F)
+        self._qacc_next = (dq if self._solve_a0 else a0 + dq) if short else None
+        return lam, F, negative
+
     def _inner_equality(self, m: mujoco.MjModel, d: mujoco.MjData) -> StepContact:
         h = m.opt.timestep
         self._flange_apply = None
@@ -1854,8 +1897,12 @@ class WheelRailSolver:
         f0 = self._efc_force0 = d.efc_force[: d.nefc].copy()
         if m2 == 0 and not (cand & ~act).any():
             # the common step: every candidate carried last step; done if all still push
-            lam, F, _ = self._solve_system(pre, a0, H, P, h, act, pre["qvel"])
-            if not (act & (lam < 0)).any():
+            if self._fast and self.sparse_solve:
+                lam, F, negative = self._solve_common_fast(pre, a0, P, h, act)
+            else:
+                lam, F, _ = self._solve_system(pre, a0, H, P, h, act, pre["qvel"])
+                negative = (act & (lam < 0)).any()
+            if not negative:
                 return lam, F, act, np.zeros(0), np.zeros(0, dtype=bool)
             d.efc_force[: d.nefc] = f0
         tested = np.zeros(n + m2, dtype=bool)
