@@ -822,3 +822,78 @@ def second_normal_kernel(xfrc, carrier, Q, xipos, lam, normal, fN):
         for c in range(3):
             fN[k, c] = lam[k] * normal[k, c]
     _add_point_forces(xfrc, carrier, Q, xipos, fN)
+
+
+@_jit
+def pair_tail_kernel(main_w, second_w, swapped, do_angles, angle_m, angle_2, w_least,
+                     has_prev, prev_main, prev_second, min_angle, out_main, out_second,
+                     out_swapped, switched):
+    """:func:`wheelrail_mj.second_contact.keep_distinct_angles` (where ``do_angles``: unpair
+    the wheels whose two contact angles differ by less than ``min_angle``, they keep
+    ``w_least``) then :func:`~wheelrail_mj.second_contact.role_switched` against last step's
+    pairs (``has_prev``; ``prev_main``, ``prev_second`` (n,)), written out per wheel (same
+    rules). Outputs (n,): the pairs' main_w, second_w (NaN: unpaired), swapped, and switched.
+
+    Returns
+    -------
+    flags : int   bit 0: a wheel has a second contact, bit 1: one switched, bit 2: one swapped
+    """
+    n = main_w.shape[0]
+    flags = 0
+    for i in range(n):
+        has = np.isfinite(second_w[i])
+        keep = has
+        if do_angles:
+            keep = has and abs(angle_2[i] - angle_m[i]) >= min_angle
+            out_main[i] = main_w[i] if keep else w_least[i]
+            out_second[i] = second_w[i] if keep else np.nan
+            out_swapped[i] = swapped[i] and keep
+        else:
+            out_main[i] = main_w[i]
+            out_second[i] = second_w[i]
+            out_swapped[i] = swapped[i]
+        sw = False
+        if has_prev and np.isfinite(prev_second[i]):
+            sw = abs(out_main[i] - prev_second[i]) < abs(out_main[i] - prev_main[i])
+        switched[i] = sw
+        if keep:
+            flags |= 1
+        if sw:
+            flags |= 2
+        if out_swapped[i]:
+            flags |= 4
+    return flags
+
+
+@_jit
+def second_records_kernel(idx, lam2, normal, ft, has_ft, Q, w2, Ff, FNf, wf, second_point,
+                          Ff_out, FNf_out, wf_out, second_prev, write_prev):
+    """The second contacts in the flange records (``solver._second_records``, same sums):
+    ``Ff_out = Ff`` plus λ₂ n₂ (+ the friction ``ft`` where ``has_ft``) on the paired wheels
+    ``idx`` (m,), ``FNf_out = FNf + λ₂``, ``wf_out`` the second point's w where λ₂ > 0;
+    ``second_point`` (n, 3) its Q where λ₂ > 0 (NaN elsewhere); ``second_prev`` (n,) max(λ₂, 0)
+    (zero elsewhere) where ``write_prev``."""
+    n = Ff.shape[0]
+    for i in range(n):
+        FNf_out[i] = FNf[i]
+        wf_out[i] = wf[i]
+        for a in range(3):
+            Ff_out[i, a] = Ff[i, a]
+            second_point[i, a] = np.nan
+        if write_prev:
+            second_prev[i] = 0.0
+    for r in range(idx.shape[0]):
+        i = idx[r]
+        lam = lam2[r]
+        for a in range(3):
+            f = lam * normal[r, a]
+            if has_ft:
+                f += ft[r, a]
+            Ff_out[i, a] += f
+        FNf_out[i] += lam
+        if lam > 0:
+            wf_out[i] = w2[r]
+            for a in range(3):
+                second_point[i, a] = Q[r, a]
+        if write_prev:
+            second_prev[i] = 0.0 if lam < 0.0 else lam  # np.maximum(λ, 0), NaN kept

@@ -770,6 +770,7 @@ class WheelRailSolver:
         pairs = (self._pair_contacts_fast(cp, eligible) if self._fast
                  else _sc.pair_contacts(cp, eligible, self._pairs_prev))
         rows_m = None
+        tail = None  # (pairs, switched, flags) of the compiled tail
         if pairs.has_second.any():
             has = pairs.has_second
             w2 = np.where(has, pairs.second_w, pairs.main_w)
@@ -781,32 +782,74 @@ class WheelRailSolver:
                 bm, b2 = g["pair_bufs"]
                 rows_m = self._contact_at_packed(x_loc, RG_loc, pairs.main_w, bm)
                 self._contact_at_packed(x_loc, RG_loc, w2, b2)
-                f2 = self.geometry.unpack_contact(*b2)
+                f2 = self._pair_unpacked(b2)
                 angle_m = rows_m[:, g["gk"].O_ANGLE]
             else:
                 fm = self.geometry.contact_at(self.surfaces, x_loc, RG_loc, pairs.main_w)
                 f2 = self.geometry.contact_at(self.surfaces, x_loc, RG_loc, w2)
                 angle_m = np.asarray(fm.contact_angle)
-            pairs = _sc.keep_distinct_angles(pairs, angle_m, np.asarray(f2.contact_angle),
-                                             np.asarray(cp.w))
             self._second_fp = f2
-        switched = _sc.role_switched(self._pairs_prev, pairs)
-        if switched.any() and not self.frozen:
+            if self._fast:
+                tail = self._pair_tail_fast(pairs, angle_m, f2.contact_angle, cp.w)
+            else:
+                pairs = _sc.keep_distinct_angles(pairs, angle_m,
+                                                 np.asarray(f2.contact_angle),
+                                                 np.asarray(cp.w))
+        if tail is None and self._fast:
+            tail = self._pair_tail_fast(pairs, None, None, None)
+        if tail is not None:
+            pairs, switched, flags = tail
+        else:
+            switched = _sc.role_switched(self._pairs_prev, pairs)
+            flags = ((1 if pairs.has_second.any() else 0) | (2 if switched.any() else 0)
+                     | (4 if pairs.swapped.any() else 0))
+        if flags & 2 and not self.frozen:
             # the main contact continues last step's second one: its λ history and state
             sp = self.second_prev.copy()
             self.second_prev = np.where(switched, np.nan_to_num(self.normal_prev), sp)
             self.normal_prev = np.where(switched, sp, self.normal_prev)
             self.engaged = np.where(switched, sp > 0, self.engaged)
-        self._pairs_prev = pairs if pairs.has_second.any() else None
-        if not pairs.has_second.any():
+        self._pairs_prev = pairs if flags & 1 else None
+        if not flags & 1:
             return cp
         self._pairs = pairs
-        if pairs.swapped.any():
+        if flags & 4:
             if rows_m is not None:
                 packed[pairs.swapped] = rows_m[pairs.swapped]
             else:
                 cp = _geometry_mod.replace_wheels(cp, fm, pairs.swapped)
         return cp
+
+    def _pair_unpacked(self, buf: tuple) -> Any:
+        """geometry.unpack_contact of the second contacts' packed buffer (``buf``: its rows and
+        candidate arrays, the same arrays every step): views made once, the two derived copies
+        (n_candidates, valid) refreshed, as :meth:`_unpacked`."""
+        g = self._geo
+        f2 = g.get("f2")
+        if f2 is None or f2.candidate_w is not buf[1]:
+            f2 = g["f2"] = self.geometry.unpack_contact(*buf)
+            return f2
+        gk = g["gk"]
+        object.__setattr__(f2, "n_candidates", buf[0][:, gk.O_NCAND].astype(np.intp))
+        object.__setattr__(f2, "valid", buf[0][:, gk.O_VALID] != 0.0)
+        return f2
+
+    def _pair_tail_fast(self, pairs: _sc.ContactPairs, angle_m, angle_2, w_least):
+        """second_contact.keep_distinct_angles (where ``angle_m`` is given) and role_switched
+        as one compiled call (:func:`_solver_jit.pair_tail_kernel`). Returns (pairs, switched
+        (n,) bool, flags: bit 0 a second contact, 1 a switch, 2 a swap)."""
+        n = self.n
+        prev = self._pairs_prev
+        nan = self._no_droll
+        out = _sc.ContactPairs(np.empty(n), np.empty(n), np.empty(n, dtype=np.bool_))
+        switched = np.empty(n, dtype=np.bool_)
+        do = angle_m is not None
+        flags = _jit.pair_tail_kernel(
+            pairs.main_w, pairs.second_w, pairs.swapped, do, angle_m if do else nan,
+            angle_2 if do else nan, w_least if do else nan, prev is not None,
+            nan if prev is None else prev.main_w, nan if prev is None else prev.second_w,
+            _sc.SECOND_CONTACT_MIN_ANGLE, out.main_w, out.second_w, out.swapped, switched)
+        return out, switched, flags
 
     def _pair_possible(self, cp: Any, eligible: np.ndarray) -> bool:
         """Quick test before the pairing: may any wheel's two least-gap minima form a pair
@@ -1993,20 +2036,33 @@ class WheelRailSolver:
         prev = self.second_prev[idx]
         if not np.any(prev > 0):
             return np.zeros((idx.size, 3))
-        mu = np.broadcast_to(np.asarray(self.vehicle.mu, dtype=float), (self.n,))[idx]
         if self._fast:  # one compiled call: the same law and xfrc_applied sums
+            mu = self._mu_per_wheel()[idx]
             ft = np.empty((idx.size, 3))
             _jit.second_friction_kernel(d.xfrc_applied, sec["wheel_body"], sec["Q"], d.xipos,
                                         sec["v_material"], sec["normal"],
                                         np.ascontiguousarray(prev), np.ascontiguousarray(mu),
                                         _sc.FRICTION_SPEED_EPS, ft)
             return ft
+        mu = np.broadcast_to(np.asarray(self.vehicle.mu, dtype=float), (self.n,))[idx]
         ft = _sc.dry_friction(sec["v_material"], sec["normal"], prev, mu)
         rw = sec["Q"] - np.asarray(d.xipos)[sec["wheel_body"]]
         xf = np.zeros((d.xfrc_applied.shape[0], 6))
         np.add.at(xf, sec["wheel_body"], np.concatenate([ft, _cross(rw, ft)], axis=1))
         d.xfrc_applied[:] += xf
         return ft
+
+    def _mu_per_wheel(self) -> np.ndarray:
+        """The vehicle's friction coefficient per wheel (n,), cached on its value (a scalar or
+        an array, compared by content: np.broadcast_to costs more than the friction law)."""
+        mu = self.vehicle.mu
+        key = float(mu) if np.ndim(mu) == 0 else np.asarray(mu, dtype=float).tobytes()
+        c = self.__dict__.get("_mu_cache")
+        if c is None or c[0] != key:
+            arr = np.ascontiguousarray(np.broadcast_to(np.asarray(mu, dtype=float),
+                                                       (self.n,)))
+            c = self._mu_cache = (key, arr)
+        return c[1]
 
     def _apply_second(self, d: mujoco.MjData, sec: dict | None, lam2: np.ndarray,
                       ft: np.ndarray | None, Ff: np.ndarray, FNf: np.ndarray, wf: np.ndarray):
@@ -2035,6 +2091,20 @@ class WheelRailSolver:
                 self.second_prev = np.zeros(self.n)
             return Ff, FNf, wf
         idx = sec["wheel"]
+        if self._fast:  # one compiled call, the same sums
+            n = self.n
+            sp = np.empty((n, 3))
+            Ff2, FNf2, wf2 = np.empty((n, 3)), np.empty(n), np.empty(n)
+            prev = np.empty(n) if not self.frozen else self._no_droll
+            _jit.second_records_kernel(
+                idx, np.ascontiguousarray(lam2, dtype=float), sec["normal"],
+                sec["normal"] if ft is None else ft, ft is not None, sec["Q"], sec["w"],
+                np.asarray(Ff, dtype=float), np.asarray(FNf, dtype=float),
+                np.asarray(wf, dtype=float), sp, Ff2, FNf2, wf2, prev, not self.frozen)
+            self.second_point = sp
+            if not self.frozen:
+                self.second_prev = prev
+            return Ff2, FNf2, wf2
         fN = lam2[:, None] * sec["normal"]
         if ft is None:
             ft = np.zeros_like(fN)
