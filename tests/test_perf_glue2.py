@@ -94,3 +94,37 @@ def test_second_records_kernel_matches_numpy(with_friction: bool) -> None:
     np.testing.assert_array_equal(FNf2, FNf_ref)
     np.testing.assert_array_equal(wf2, wf_ref)
     np.testing.assert_array_equal(prev, prev_ref)
+
+
+def test_creep_fused_matches_separate_calls() -> None:
+    # _creep_fused.creep_fused_kernel calls the same two kernels as the separate path
+    # (mechanics_kernel, creep_outputs_kernel) on the same inputs, the load max(λ, N_min)
+    # formed by the same comparison: the outputs are the very same numbers
+    from pathlib import Path
+
+    from wheelrail_mj.simulation import Simulation
+
+    models = Path(__file__).resolve().parents[1] / "models"
+    sim = Simulation(models / "tramway2000" / "scene.xml", dt=1e-3, on_lift="release")
+    s = sim.solver
+    assert s._creep_fused is not None
+    fused = s._creep_fused
+    inner = s._creep_terms_fused
+    seen = [0]
+
+    def both(out, vQ, omega3, vG, world=None):
+        a = inner(dict(out), vQ, omega3, vG, world)
+        s._creep_fused = None
+        try:
+            b = inner(dict(out), vQ, omega3, vG, world)
+        finally:
+            s._creep_fused = fused
+        for k in ("kalker", "xi", "speed", "C", "eps", "semi_axes"):
+            np.testing.assert_array_equal(a[k], b[k])
+        seen[0] += world is not None
+        return a
+
+    s._creep_terms_fused = both
+    for _ in range(20):
+        sim.step()
+    assert seen[0] >= 19  # the packed path (world given) from the second step on

@@ -1186,6 +1186,12 @@ class WheelRailSolver:
             return None
         self._plan_mu = np.ascontiguousarray(np.atleast_1d(np.asarray(self.vehicle.mu,
                                                                       dtype=float)))
+        try:  # the creep terms as one compiled call (needs what the plan needs: numba)
+            from wheelrail_mj import _creep_fused
+
+            self._creep_fused = _creep_fused.creep_fused_kernel
+        except ImportError:  # pragma: no cover - the plan's separate calls
+            self._creep_fused = None
         return plan
 
     def _point_rows_fast(self, d: mujoco.MjData, body, point, dirs, rot, out) -> np.ndarray:
@@ -1381,6 +1387,25 @@ class WheelRailSolver:
         the creep law's coefficients and saturation, same equations)."""
         cp, Tw = out["cp"], out["Tw"]
         n = self.n
+        fused = self.__dict__.get("_creep_fused")
+        if world is not None and fused is not None:
+            # one compiled call (_creep_fused); the separate calls below where it declines
+            v_mat, omega, curv = world
+            plan = self._plan
+            C = np.empty((n, 3, 3))
+            kal = np.empty((n, 4))
+            xi = np.empty((n, 3))
+            speed = np.empty(n)
+            eps = np.empty(n)
+            semi = np.empty((n, 2))
+            code = fused(v_mat, omega, Tw, vG, self.normal_prev, _MIN_NORMAL_FOR_HERTZ,
+                         curv[0], curv[1], curv[2], plan.krr, self._plan_mu, plan.par,
+                         plan.htab, plan.ktab, plan.grid, self._mech_out, C, kal, xi, speed,
+                         eps, semi[:, 0], semi[:, 1])
+            if code == 0:
+                out.update(kalker=kal, xi=xi, speed=speed, C=C, eps=eps,
+                           hz=_Ellipse(semi[:, 0], semi[:, 1]), semi_axes=semi)
+                return out
         N_prev = self._hertz_load()
         N_h = np.maximum(N_prev, _MIN_NORMAL_FOR_HERTZ)
         if world is None:
