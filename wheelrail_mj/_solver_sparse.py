@@ -803,17 +803,27 @@ def solve_system_chain(LD, LDinv, Mvals, rownnz, rowadr, colind, dof_parent, dof
         while parent[root] != root:
             root = parent[root]
         parent[t] = root
-    # --- active rows C: L⁻ᵀ with M's and K's factors, kept dense over the dofs (nc, nv)
-    # (ZCm: times D_M⁻¹; ZC0: L_M⁻ᵀ Cᵀ; ZCk: L_K⁻ᵀ Cᵀ) and their descending supports
+    # --- the islands' dofs by a local index (dense island-local blocks run through BLAS)
+    loc = np.empty(nv, dtype=np.int64)
+    gcount = np.zeros(ntree + 1, dtype=np.int64)
+    for j in range(nv):
+        g = parent[dof_tree[j]]
+        loc[j] = gcount[g + 1]
+        gcount[g + 1] += 1
+    ngmax = 0
+    for t in range(ntree):
+        if gcount[t + 1] > ngmax:
+            ngmax = gcount[t + 1]
+    # --- active rows C: descending supports (a row's support lies in its island: at most
+    # ngmax dofs), L⁻ᵀ with M's and K's factors, compact per support entry
     mark = np.zeros(nv, dtype=np.bool_)
     c_sadr = np.zeros(nc + 1, dtype=np.int64)
-    c_supp = np.empty(max(nc * nv, 1), dtype=np.int64)
+    c_supp = np.empty(max(nc * ngmax, 1), dtype=np.int64)
     c_tree = np.zeros(nc, dtype=np.int64)
     w = np.zeros(nv)
     wk = np.zeros(nv)
-    ZCm = np.zeros((nc, nv))
-    ZC0 = np.zeros((nc, nv))
-    ZCk = np.zeros((nc, nv))
+    zc_m = np.empty(max(nc * ngmax, 1))
+    zc_k = np.empty(max(nc * ngmax, 1))
     for q in range(nc):
         r = act[q]
         s0 = c_sadr[q]
@@ -848,20 +858,23 @@ def solve_system_chain(LD, LDinv, Mvals, rownnz, rowadr, colind, dof_parent, dof
         _half(LK, rownnz, rowadr, colind, wk, c_supp, s0, s0 + cnt)
         for p in range(s0, s0 + cnt):
             j = c_supp[p]
-            ZC0[q, j] = w[j]
-            ZCm[q, j] = w[j] * LDinv[j]
-            ZCk[q, j] = wk[j]
+            zc_m[p] = w[j]
+            zc_k[p] = wk[j]
             w[j] = 0.0
             wk[j] = 0.0
-    # --- the islands' MuJoCo rows (counting sort by island) and their S, factored once
+    # --- the islands' MuJoCo rows (counting sort by island), their dense island-local blocks
+    # (ZCm: (L_M⁻ᵀ Cᵀ)ᵀ D_M⁻¹, ZC0: (L_M⁻ᵀ Cᵀ)ᵀ, ZCk: (L_K⁻ᵀ Cᵀ)ᵀ; flat, island after
+    # island) and S = D⁻¹ + C M⁻¹ Cᵀ, factored once
     isl_n = np.zeros(ntree, dtype=np.int64)
     for q in range(nc):
         isl_n[c_tree[q]] += 1
     isl_cadr = np.zeros(ntree + 1, dtype=np.int64)
     isl_off = np.zeros(ntree + 1, dtype=np.int64)
+    blk_off = np.zeros(ntree + 1, dtype=np.int64)
     for t in range(ntree):
         isl_cadr[t + 1] = isl_cadr[t] + isl_n[t]
         isl_off[t + 1] = isl_off[t] + isl_n[t] * isl_n[t]
+        blk_off[t + 1] = blk_off[t] + isl_n[t] * gcount[t + 1]
     isl_ci = np.empty(max(nc, 1), dtype=np.int64)
     fill = isl_cadr[:ntree].copy()
     for q in range(nc):
@@ -873,22 +886,27 @@ def solve_system_chain(LD, LDinv, Mvals, rownnz, rowadr, colind, dof_parent, dof
     for t in range(ntree):
         if isl_n[t] > ncmax:
             ncmax = isl_n[t]
-    Sg = np.empty((ncmax, ncmax))
+    BM = np.zeros(max(blk_off[ntree], 1))
+    B0 = np.zeros(max(blk_off[ntree], 1))
+    BK = np.zeros(max(blk_off[ntree], 1))
     for t in range(ntree):
         ncg = isl_n[t]
         if ncg == 0:
             continue
+        ng = gcount[t + 1]
         ca = isl_cadr[t]
+        o = blk_off[t]
         for a_ in range(ncg):
-            qa = isl_ci[ca + a_]
-            for b_ in range(a_ + 1):
-                qb = isl_ci[ca + b_]
-                acc = 0.0
-                for p in range(c_sadr[qa], c_sadr[qa + 1]):
-                    j = c_supp[p]
-                    acc += ZCm[qa, j] * ZC0[qb, j]
-                Sg[a_, b_] = acc
-            Sg[a_, a_] += 1.0 / efc_D[act[qa]]
+            q = isl_ci[ca + a_]
+            for p in range(c_sadr[q], c_sadr[q + 1]):
+                j = c_supp[p]
+                e = o + a_ * ng + loc[j]
+                B0[e] = zc_m[p]
+                BM[e] = zc_m[p] * LDinv[j]
+                BK[e] = zc_k[p]
+        Sg = BM[o: o + ncg * ng].reshape((ncg, ng)) @ B0[o: o + ncg * ng].reshape((ncg, ng)).T
+        for a_ in range(ncg):
+            Sg[a_, a_] += 1.0 / efc_D[act[isl_ci[ca + a_]]]
         _chol_factor(Sg, ncg, Lf, isl_off[t])
     # --- MuJoCo's own solve without the layer's forces (solve_a0): with equality rows only,
     # Newton's cost is quadratic and its minimiser is a0 = a_smooth − M⁻¹Cᵀ S⁻¹ (C a_smooth −
@@ -1014,18 +1032,6 @@ def solve_system_chain(LD, LDinv, Mvals, rownnz, rowadr, colind, dof_parent, dof
         Jv[r] = acc
     # --- island by island: JG, the layer system and its solution
     sol = np.zeros(k)
-    # island-local dense rows for BLAS (the products are small dense blocks: BLAS beats
-    # chain-wise loops at these sizes); the island's dofs by a local index
-    loc = np.empty(nv, dtype=np.int64)
-    gcount = np.zeros(ntree + 1, dtype=np.int64)
-    for j in range(nv):
-        g = parent[dof_tree[j]]
-        loc[j] = gcount[g + 1]
-        gcount[g + 1] += 1
-    ngmax = 0
-    for t in range(ntree):
-        if gcount[t + 1] > ngmax:
-            ngmax = gcount[t + 1]
     for g in range(ntree):
         kg = rcount[g + 1] - rcount[g]
         if kg == 0:
@@ -1051,15 +1057,9 @@ def solve_system_chain(LD, LDinv, Mvals, rownnz, rowadr, colind, dof_parent, dof
         JG = ZR @ ZF.T
         ncg = isl_n[g]
         if ncg:
-            ca = isl_cadr[g]
-            ZCm_ = np.zeros((ncg, ng))  # (L_M⁻ᵀ Cᵀ)ᵀ D_M⁻¹
-            ZCk_ = np.zeros((ncg, ng))  # (L_K⁻ᵀ Cᵀ)ᵀ
-            for a_ in range(ncg):
-                q = isl_ci[ca + a_]
-                for p in range(c_sadr[q], c_sadr[q + 1]):
-                    j = c_supp[p]
-                    ZCm_[a_, loc[j]] = ZCm[q, j]
-                    ZCk_[a_, loc[j]] = ZCk[q, j]
+            o = blk_off[g]
+            ZCm_ = BM[o: o + ncg * ng].reshape((ncg, ng))  # (L_M⁻ᵀ Cᵀ)ᵀ D_M⁻¹
+            ZCk_ = BK[o: o + ncg * ng].reshape((ncg, ng))  # (L_K⁻ᵀ Cᵀ)ᵀ
             Li = np.zeros((ncg, ncg))  # L⁻¹ (lower), by forward substitution on I
             off = isl_off[g]
             for c in range(ncg):
