@@ -142,6 +142,8 @@ def breakdown() -> None:
         T.wrap(s, "_contact_at_packed", "geometry (contact search)")
         if s._plan is not None:
             T.wrap(s, "_plan", "mechanics (creep, Hertz, flange)")
+        if getattr(s, "_creep_fused", None) is not None:  # the creep terms as one call
+            T.wrap(s._creep_fused, "creep_fused_kernel", "mechanics (creep, Hertz, flange)")
         T.wrap(solver_jit, "flange_kernel", "mechanics (creep, Hertz, flange)")
         T.wrap(s, "_point_rows_fast", "rows / Jacobians")
         T.wrap(solver_jit, "prepare_rows_kernel", "rows / Jacobians")
@@ -151,6 +153,8 @@ def breakdown() -> None:
         T.wrap(solver_mod, "constrained_hessian", "Hessian H (+ K^-1 M)")
         T.wrap(solver_mod, "velocity_map", "Hessian H (+ K^-1 M)")
         T.wrap(s, "_solve_system", "solve (4n x 4n) [fast: sparse Woodbury]")
+        if hasattr(s, "_solve_common_fast"):  # the common step's one-call solve
+            T.wrap(s, "_solve_common_fast", "solve (4n x 4n) [fast: sparse Woodbury]")
         T.wrap(s, "_apply", "apply xfrc")
         T.wrap(mujoco, "mj_step1", "MuJoCo mj_step1")
         T.wrap(mujoco, "mj_step2", "MuJoCo mj_step2 [fast: mj_Euler]")
@@ -196,12 +200,13 @@ MUJOCO_CALLS = ("mj_step1", "mj_step2", "mj_fwdVelocity", "mj_sensorVel", "mj_en
 
 def _kernel_entry_points() -> list[tuple[object, str, str]]:
     """(module, name, group) of every compiled (numba) entry point the fast path calls."""
-    from wheelrail_mj import _solver_sparse
+    from wheelrail_mj import _creep_fused, _solver_sparse
     from wheelrail_mj.kernels import geometry_kernel, mechanics_kernel
 
     groups = [(geometry_kernel, "contact search (12 wheels, warm-started)"),
               (track_mod, "local track frames (solver, drive)"),
               (mechanics_kernel, "creep, Hertz (fused kernel)"),
+              (_creep_fused, "creep, Hertz (fused kernel)"),
               (solver_jit, "rows, flange, forces, two-point, inputs"),
               (_solver_sparse, "sparse Woodbury solve (+ a0, H⁻¹ f)")]
     out = []

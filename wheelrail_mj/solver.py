@@ -1189,7 +1189,7 @@ class WheelRailSolver:
         try:  # the creep terms as one compiled call (needs what the plan needs: numba)
             from wheelrail_mj import _creep_fused
 
-            self._creep_fused = _creep_fused.creep_fused_kernel
+            self._creep_fused = _creep_fused  # the module: its kernel looked up per call
         except ImportError:  # pragma: no cover - the plan's separate calls
             self._creep_fused = None
         return plan
@@ -1398,10 +1398,10 @@ class WheelRailSolver:
             speed = np.empty(n)
             eps = np.empty(n)
             semi = np.empty((n, 2))
-            code = fused(v_mat, omega, Tw, vG, self.normal_prev, _MIN_NORMAL_FOR_HERTZ,
-                         curv[0], curv[1], curv[2], plan.krr, self._plan_mu, plan.par,
-                         plan.htab, plan.ktab, plan.grid, self._mech_out, C, kal, xi, speed,
-                         eps, semi[:, 0], semi[:, 1])
+            code = fused.creep_fused_kernel(
+                v_mat, omega, Tw, vG, self.normal_prev, _MIN_NORMAL_FOR_HERTZ, curv[0], curv[1],
+                curv[2], plan.krr, self._plan_mu, plan.par, plan.htab, plan.ktab, plan.grid,
+                self._mech_out, C, kal, xi, speed, eps, semi[:, 0], semi[:, 1])
             if code == 0:
                 out.update(kalker=kal, xi=xi, speed=speed, C=C, eps=eps,
                            hz=_Ellipse(semi[:, 0], semi[:, 1]), semi_axes=semi)
@@ -1455,7 +1455,8 @@ class WheelRailSolver:
     def _velocity_map_used(self, m: mujoco.MjModel) -> bool:
         """:func:`velocity_map_used`, cached on what it reads (integrator, disable flags,
         whether any dof is damped): the enum look-ups cost more than the test."""
-        key = (int(m.opt.integrator), int(m.opt.disableflags), bool(m.dof_damping.any()))
+        opt = m.opt
+        key = (opt.integrator, opt.disableflags, bool(m.dof_damping.any()))
         c = self._vmap_cache
         if c is None or c[0] != key:
             c = self._vmap_cache = (key, velocity_map_used(m))
@@ -1907,6 +1908,8 @@ class WheelRailSolver:
         (g > 0: the approach it allows), so a released one can need force only if
         β g + h J v ≤ :data:`CANDIDATE_GAP_G` g h² (any acceleration a step can reach)."""
         candidate = self.engaged.copy()
+        if candidate.all():  # every wheel carried last step: no released row to screen
+            return candidate
         released = np.flatnonzero(~self.engaged)
         if released.size:
             candidate[released] = self._may_carry(
