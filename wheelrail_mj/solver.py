@@ -1190,6 +1190,7 @@ class WheelRailSolver:
             from wheelrail_mj import _creep_fused
 
             self._creep_fused = _creep_fused  # the module: its kernel looked up per call
+            self._plan_consts = (plan.krr, plan.par, plan.htab, plan.ktab, plan.grid)
         except ImportError:  # pragma: no cover - the plan's separate calls
             self._creep_fused = None
         return plan
@@ -1391,7 +1392,7 @@ class WheelRailSolver:
         if world is not None and fused is not None:
             # one compiled call (_creep_fused); the separate calls below where it declines
             v_mat, omega, curv = world
-            plan = self._plan
+            krr, par, htab, ktab, grid = self._plan_consts
             C = np.empty((n, 3, 3))
             kal = np.empty((n, 4))
             xi = np.empty((n, 3))
@@ -1400,8 +1401,8 @@ class WheelRailSolver:
             semi = np.empty((n, 2))
             code = fused.creep_fused_kernel(
                 v_mat, omega, Tw, vG, self.normal_prev, _MIN_NORMAL_FOR_HERTZ, curv[0], curv[1],
-                curv[2], plan.krr, self._plan_mu, plan.par, plan.htab, plan.ktab, plan.grid,
-                self._mech_out, C, kal, xi, speed, eps, semi[:, 0], semi[:, 1])
+                curv[2], krr, self._plan_mu, par, htab, ktab, grid, self._mech_out, C, kal, xi,
+                speed, eps, semi[:, 0], semi[:, 1])
             if code == 0:
                 out.update(kalker=kal, xi=xi, speed=speed, C=C, eps=eps,
                            hz=_Ellipse(semi[:, 0], semi[:, 1]), semi_axes=semi)
