@@ -777,6 +777,7 @@ class WheelRailSolver:
         pairs = (self._pair_contacts_fast(cp, eligible) if self._fast
                  else _sc.pair_contacts(cp, eligible, self._pairs_prev))
         rows_m = None
+        tail = None  # (pairs, switched, flags) of the compiled tail
         if pairs.has_second.any():
             has = pairs.has_second
             w2 = np.where(has, pairs.second_w, pairs.main_w)
@@ -788,32 +789,74 @@ class WheelRailSolver:
                 bm, b2 = g["pair_bufs"]
                 rows_m = self._contact_at_packed(x_loc, RG_loc, pairs.main_w, bm)
                 self._contact_at_packed(x_loc, RG_loc, w2, b2)
-                f2 = self.geometry.unpack_contact(*b2)
+                f2 = self._pair_unpacked(b2)
                 angle_m = rows_m[:, g["gk"].O_ANGLE]
             else:
                 fm = self.geometry.contact_at(self.surfaces, x_loc, RG_loc, pairs.main_w)
                 f2 = self.geometry.contact_at(self.surfaces, x_loc, RG_loc, w2)
                 angle_m = np.asarray(fm.contact_angle)
-            pairs = _sc.keep_distinct_angles(pairs, angle_m, np.asarray(f2.contact_angle),
-                                             np.asarray(cp.w))
             self._second_fp = f2
-        switched = _sc.role_switched(self._pairs_prev, pairs)
-        if switched.any() and not self.frozen:
+            if self._fast:
+                tail = self._pair_tail_fast(pairs, angle_m, f2.contact_angle, cp.w)
+            else:
+                pairs = _sc.keep_distinct_angles(pairs, angle_m,
+                                                 np.asarray(f2.contact_angle),
+                                                 np.asarray(cp.w))
+        if tail is None and self._fast:
+            tail = self._pair_tail_fast(pairs, None, None, None)
+        if tail is not None:
+            pairs, switched, flags = tail
+        else:
+            switched = _sc.role_switched(self._pairs_prev, pairs)
+            flags = ((1 if pairs.has_second.any() else 0) | (2 if switched.any() else 0)
+                     | (4 if pairs.swapped.any() else 0))
+        if flags & 2 and not self.frozen:
             # the main contact continues last step's second one: its λ history and state
             sp = self.second_prev.copy()
             self.second_prev = np.where(switched, np.nan_to_num(self.normal_prev), sp)
             self.normal_prev = np.where(switched, sp, self.normal_prev)
             self.engaged = np.where(switched, sp > 0, self.engaged)
-        self._pairs_prev = pairs if pairs.has_second.any() else None
-        if not pairs.has_second.any():
+        self._pairs_prev = pairs if flags & 1 else None
+        if not flags & 1:
             return cp
         self._pairs = pairs
-        if pairs.swapped.any():
+        if flags & 4:
             if rows_m is not None:
                 packed[pairs.swapped] = rows_m[pairs.swapped]
             else:
                 cp = _geometry_mod.replace_wheels(cp, fm, pairs.swapped)
         return cp
+
+    def _pair_unpacked(self, buf: tuple) -> Any:
+        """geometry.unpack_contact of the second contacts' packed buffer (``buf``: its rows and
+        candidate arrays, the same arrays every step): views made once, the two derived copies
+        (n_candidates, valid) refreshed, as :meth:`_unpacked`."""
+        g = self._geo
+        f2 = g.get("f2")
+        if f2 is None or f2.candidate_w is not buf[1]:
+            f2 = g["f2"] = self.geometry.unpack_contact(*buf)
+            return f2
+        gk = g["gk"]
+        object.__setattr__(f2, "n_candidates", buf[0][:, gk.O_NCAND].astype(np.intp))
+        object.__setattr__(f2, "valid", buf[0][:, gk.O_VALID] != 0.0)
+        return f2
+
+    def _pair_tail_fast(self, pairs: _sc.ContactPairs, angle_m, angle_2, w_least):
+        """second_contact.keep_distinct_angles (where ``angle_m`` is given) and role_switched
+        as one compiled call (:func:`_solver_jit.pair_tail_kernel`). Returns (pairs, switched
+        (n,) bool, flags: bit 0 a second contact, 1 a switch, 2 a swap)."""
+        n = self.n
+        prev = self._pairs_prev
+        nan = self._no_droll
+        out = _sc.ContactPairs(np.empty(n), np.empty(n), np.empty(n, dtype=np.bool_))
+        switched = np.empty(n, dtype=np.bool_)
+        do = angle_m is not None
+        flags = _jit.pair_tail_kernel(
+            pairs.main_w, pairs.second_w, pairs.swapped, do, angle_m if do else nan,
+            angle_2 if do else nan, w_least if do else nan, prev is not None,
+            nan if prev is None else prev.main_w, nan if prev is None else prev.second_w,
+            _sc.SECOND_CONTACT_MIN_ANGLE, out.main_w, out.second_w, out.swapped, switched)
+        return out, switched, flags
 
     def _pair_possible(self, cp: Any, eligible: np.ndarray) -> bool:
         """Quick test before the pairing: may any wheel's two least-gap minima form a pair
@@ -1151,6 +1194,13 @@ class WheelRailSolver:
             return None
         self._plan_mu = np.ascontiguousarray(np.atleast_1d(np.asarray(self.vehicle.mu,
                                                                       dtype=float)))
+        try:  # the creep terms as one compiled call (needs what the plan needs: numba)
+            from wheelrail_mj import _creep_fused
+
+            self._creep_fused = _creep_fused  # the module: its kernel looked up per call
+            self._plan_consts = (plan.krr, plan.par, plan.htab, plan.ktab, plan.grid)
+        except ImportError:  # pragma: no cover - the plan's separate calls
+            self._creep_fused = None
         return plan
 
     def _point_rows_fast(self, d: mujoco.MjData, body, point, dirs, rot, out) -> np.ndarray:
@@ -1346,6 +1396,25 @@ class WheelRailSolver:
         the creep law's coefficients and saturation, same equations)."""
         cp, Tw = out["cp"], out["Tw"]
         n = self.n
+        fused = self.__dict__.get("_creep_fused")
+        if world is not None and fused is not None:
+            # one compiled call (_creep_fused); the separate calls below where it declines
+            v_mat, omega, curv = world
+            krr, par, htab, ktab, grid = self._plan_consts
+            C = np.empty((n, 3, 3))
+            kal = np.empty((n, 4))
+            xi = np.empty((n, 3))
+            speed = np.empty(n)
+            eps = np.empty(n)
+            semi = np.empty((n, 2))
+            code = fused.creep_fused_kernel(
+                v_mat, omega, Tw, vG, self.normal_prev, _MIN_NORMAL_FOR_HERTZ, curv[0], curv[1],
+                curv[2], krr, self._plan_mu, par, htab, ktab, grid, self._mech_out, C, kal, xi,
+                speed, eps, semi[:, 0], semi[:, 1])
+            if code == 0:
+                out.update(kalker=kal, xi=xi, speed=speed, C=C, eps=eps,
+                           hz=_Ellipse(semi[:, 0], semi[:, 1]), semi_axes=semi)
+                return out
         N_prev = self._hertz_load()
         N_h = np.maximum(N_prev, _MIN_NORMAL_FOR_HERTZ)
         if world is None:
@@ -1395,7 +1464,8 @@ class WheelRailSolver:
     def _velocity_map_used(self, m: mujoco.MjModel) -> bool:
         """:func:`velocity_map_used`, cached on what it reads (integrator, disable flags,
         whether any dof is damped): the enum look-ups cost more than the test."""
-        key = (int(m.opt.integrator), int(m.opt.disableflags), bool(m.dof_damping.any()))
+        opt = m.opt
+        key = (opt.integrator, opt.disableflags, bool(m.dof_damping.any()))
         c = self._vmap_cache
         if c is None or c[0] != key:
             c = self._vmap_cache = (key, velocity_map_used(m))
@@ -1649,7 +1719,7 @@ class WheelRailSolver:
                     base = r_src if r_src is not Jn else Jn[idx_n]
                     r_src = np.ascontiguousarray(np.concatenate([base, extra[1]]))
                     r_idx = np.concatenate([np.arange(kn), np.full(3 * n, -1)]).astype(np.int64)
-            sol, dq = _sp.solve_system_sparse(
+            sol, dq = _sp.solve_system_chain(
                 d.qLD, d.qLDiagInv, d.M, rownnz, rowadr, colind, dofpar, doftree, ntree,
                 nefc, self._sparse, d.efc_J_rownnz, d.efc_J_rowadr, d.efc_J_colind, d.efc_J,
                 d.efc_D, d.efc_state, _QUADRATIC, self._damping, bool(use_damping), float(h),
@@ -1677,6 +1747,49 @@ class WheelRailSolver:
         lam = np.zeros(n)
         lam[idx_n] = sol[: idx_n.size]
         return lam, sol[kn:].reshape(n, 3), sol[idx_n.size: kn]
+
+    def _solve_common_fast(self, pre: dict, a0, use_damping, h: float, act: np.ndarray):
+        """:meth:`_solve_system_fast` of the common step (main rows ``act`` only, no fixed
+        normal forces, no second contacts, the sparse solve) as one compiled call
+        (:func:`_solver_sparse.solve_common`). Returns (λ (n,), F (n, 3), whether a row of
+        ``act`` pulls)."""
+        n = self.n
+        d = self._data
+        key = act.tobytes()
+        ix = self._solve_idx.get(key)
+        if ix is None:
+            if len(self._solve_idx) > 64:  # bounded: a run visits a handful of patterns
+                self._solve_idx.clear()
+            idx_n = np.flatnonzero(act)
+            ix = self._solve_idx[key] = (
+                idx_n, np.concatenate([self.carrier_body[idx_n], self._row_body[n: 4 * n]]),
+                np.concatenate([idx_n, self._creep_rows]),
+                np.concatenate([np.arange(idx_n.size), self._no_rate[idx_n.size:]]))
+        idx_n, row_body, f_idx, r_idx = ix
+        Jn = pre["Jn"]
+        r_src = pre["Jn_rate"]
+        if r_src is Jn:
+            r_idx = self._no_rate
+        else:
+            r_src = np.ascontiguousarray(r_src[idx_n])
+        # the shortcut needs MuJoCo's whole response: only equality rows (no active set)
+        short = self.euler_shortcut and d.nefc == d.ne
+        rownnz, rowadr, colind, dofpar, doftree, ntree = self._Mlayout
+        lam = np.empty(n)
+        F = np.empty((n, 3))
+        opt = self.options
+        dq, negative = _sp.solve_common(
+            act, bool(opt.creep), pre["eps"], pre["speed"], pre["C"], pre["cp"].gap,
+            pre["cos_a"], idx_n, float(opt.beta),
+            d.qLD, d.qLDiagInv, d.M, rownnz, rowadr, colind, dofpar, doftree, ntree,
+            d.nefc, self._sparse, d.efc_J_rownnz, d.efc_J_rowadr, d.efc_J_colind, d.efc_J,
+            d.efc_D, d.efc_state, _QUADRATIC, self._damping,
+            bool(use_damping), float(h), a0, pre["qvel"], self._rows,
+            f_idx, r_src, r_idx[: f_idx.size], row_body, *self._chains,
+            bool(opt.implicit_creep), pre["Jc_qvel"], self._theta_min, short, d.efc_force,
+            self._solve_a0, d.qacc_smooth, d.efc_aref, self._creep_stiffness, lam, F)
+        self._qacc_next = (dq if self._solve_a0 else a0 + dq) if short else None
+        return lam, F, negative
 
     def _inner_equality(self, m: mujoco.MjModel, d: mujoco.MjData) -> StepContact:
         h = m.opt.timestep
@@ -1821,6 +1934,8 @@ class WheelRailSolver:
         (g > 0: the approach it allows), so a released one can need force only if
         β g + h J v ≤ :data:`CANDIDATE_GAP_G` g h² (any acceleration a step can reach)."""
         candidate = self.engaged.copy()
+        if candidate.all():  # every wheel carried last step: no released row to screen
+            return candidate
         released = np.flatnonzero(~self.engaged)
         if released.size:
             candidate[released] = self._may_carry(
@@ -1879,8 +1994,12 @@ class WheelRailSolver:
         f0 = self._efc_force0 = d.efc_force[: d.nefc].copy()
         if m2 == 0 and not (cand & ~act).any():
             # the common step: every candidate carried last step; done if all still push
-            lam, F, _ = self._solve_system(pre, a0, H, P, h, act, pre["qvel"])
-            if not (act & (lam < 0)).any():
+            if self._fast and self.sparse_solve:
+                lam, F, negative = self._solve_common_fast(pre, a0, P, h, act)
+            else:
+                lam, F, _ = self._solve_system(pre, a0, H, P, h, act, pre["qvel"])
+                negative = (act & (lam < 0)).any()
+            if not negative:
                 return lam, F, act, np.zeros(0), np.zeros(0, dtype=bool)
             d.efc_force[: d.nefc] = f0
         tested = np.zeros(n + m2, dtype=bool)
@@ -1971,20 +2090,33 @@ class WheelRailSolver:
         prev = self.second_prev[idx]
         if not np.any(prev > 0):
             return np.zeros((idx.size, 3))
-        mu = np.broadcast_to(np.asarray(self.vehicle.mu, dtype=float), (self.n,))[idx]
         if self._fast:  # one compiled call: the same law and xfrc_applied sums
+            mu = self._mu_per_wheel()[idx]
             ft = np.empty((idx.size, 3))
             _jit.second_friction_kernel(d.xfrc_applied, sec["wheel_body"], sec["Q"], d.xipos,
                                         sec["v_material"], sec["normal"],
                                         np.ascontiguousarray(prev), np.ascontiguousarray(mu),
                                         _sc.FRICTION_SPEED_EPS, ft)
             return ft
+        mu = np.broadcast_to(np.asarray(self.vehicle.mu, dtype=float), (self.n,))[idx]
         ft = _sc.dry_friction(sec["v_material"], sec["normal"], prev, mu)
         rw = sec["Q"] - np.asarray(d.xipos)[sec["wheel_body"]]
         xf = np.zeros((d.xfrc_applied.shape[0], 6))
         np.add.at(xf, sec["wheel_body"], np.concatenate([ft, _cross(rw, ft)], axis=1))
         d.xfrc_applied[:] += xf
         return ft
+
+    def _mu_per_wheel(self) -> np.ndarray:
+        """The vehicle's friction coefficient per wheel (n,), cached on its value (a scalar or
+        an array, compared by content: np.broadcast_to costs more than the friction law)."""
+        mu = self.vehicle.mu
+        key = float(mu) if np.ndim(mu) == 0 else np.asarray(mu, dtype=float).tobytes()
+        c = self.__dict__.get("_mu_cache")
+        if c is None or c[0] != key:
+            arr = np.ascontiguousarray(np.broadcast_to(np.asarray(mu, dtype=float),
+                                                       (self.n,)))
+            c = self._mu_cache = (key, arr)
+        return c[1]
 
     def _apply_second(self, d: mujoco.MjData, sec: dict | None, lam2: np.ndarray,
                       ft: np.ndarray | None, Ff: np.ndarray, FNf: np.ndarray, wf: np.ndarray):
@@ -2013,6 +2145,20 @@ class WheelRailSolver:
                 self.second_prev = np.zeros(self.n)
             return Ff, FNf, wf
         idx = sec["wheel"]
+        if self._fast:  # one compiled call, the same sums
+            n = self.n
+            sp = np.empty((n, 3))
+            Ff2, FNf2, wf2 = np.empty((n, 3)), np.empty(n), np.empty(n)
+            prev = np.empty(n) if not self.frozen else self._no_droll
+            _jit.second_records_kernel(
+                idx, np.ascontiguousarray(lam2, dtype=float), sec["normal"],
+                sec["normal"] if ft is None else ft, ft is not None, sec["Q"], sec["w"],
+                np.asarray(Ff, dtype=float), np.asarray(FNf, dtype=float),
+                np.asarray(wf, dtype=float), sp, Ff2, FNf2, wf2, prev, not self.frozen)
+            self.second_point = sp
+            if not self.frozen:
+                self.second_prev = prev
+            return Ff2, FNf2, wf2
         fN = lam2[:, None] * sec["normal"]
         if ft is None:
             ft = np.zeros_like(fN)
