@@ -1099,8 +1099,8 @@ def solve_system_chain(LD, LDinv, Mvals, rownnz, rowadr, colind, dof_parent, dof
                 th = theta_min
                 xm = theta[first]
                 stiffness_out[wh] = xm
-                if xm > 0.0 and 1.0 - 1.0 / xm > th:
-                    th = 1.0 - 1.0 / xm
+                if xm > 0.0 and 1.0 - THETA_GUARD / xm > th:
+                    th = 1.0 - THETA_GUARD / xm
                 th = min(th, 1.0)
                 theta[first] = th
                 theta[first + 1] = th
