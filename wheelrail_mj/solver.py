@@ -478,6 +478,14 @@ class WheelRailSolver:
         self._G = float(np.mean(_combined_shear(v.E, v.nu, v.track.rail_E, v.track.rail_nu)))
         self._nu_c = float(0.5 * (np.mean(v.nu) + v.track.rail_nu))
         self._fast = bool(self.options.fast and _jit.AVAILABLE)
+        if self._fast:
+            from wheelrail_mj import _creep_fused
+            from wheelrail_mj.kernels import announce_compile
+
+            # measured on a fresh clone: ~20 s in the first step, a few more where two-point
+            # contact first occurs
+            announce_compile([_jit.__file__, _sp.__file__, _creep_fused.__file__],
+                             "solver kernels", 25)
         self._setup_fast(m)
         self._plan = self._mechanics_plan()
         self._straight = bool(getattr(v.track, "is_straight", False))

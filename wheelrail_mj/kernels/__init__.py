@@ -92,28 +92,31 @@ def resolve_backend(backend: str | None) -> str:
     return b
 
 
-_announced = False
+_announced: set[str] = set()
 
 
-def announce_compile(module_file: str, what: str, seconds: float) -> None:
+def announce_compile(module_file: str | list[str], what: str, seconds: float) -> None:
     """Print one line to stderr before the first compilation of this package's kernels.
 
     Honest and cheap cold-cache test: numba writes an index file ``<module>.<func>-*.nbi`` in
     ``__pycache__`` next to the module, stamped with the source's mtime; if none is newer than
-    the source, the kernels will be compiled (not loaded). Printed once per process.
+    the source (for any of the modules given), the kernels will be compiled (not loaded).
+    Printed once per process for each ``what``.
     """
-    global _announced
-    if _announced:
+    if what in _announced:
         return
-    src = Path(module_file)
-    cache = src.parent / "__pycache__"
-    try:
-        mtime = src.stat().st_mtime
-        warm = any(p.stat().st_mtime >= mtime for p in cache.glob(f"{src.stem}.*.nbi"))
-    except OSError:
-        warm = False
+    files = [module_file] if isinstance(module_file, str) else list(module_file)
+    warm = True
+    for f in files:
+        src = Path(f)
+        cache = src.parent / "__pycache__"
+        try:
+            mtime = src.stat().st_mtime
+            warm &= any(p.stat().st_mtime >= mtime for p in cache.glob(f"{src.stem}.*.nbi"))
+        except OSError:
+            warm = False
     if not warm:
-        _announced = True
+        _announced.add(what)
         print(f"wheelrail_mj: compiling {what} (first run only, ~{seconds:.0f} s)",
               file=sys.stderr, flush=True)
 
