@@ -209,6 +209,11 @@ _CREEP_THETA = {"trapezoidal": CREEP_THETA_MIN, "backward-euler": 1.0}
 
 _QUADRATIC = int(mujoco.mjtConstraintState.mjCNSTRSTATE_QUADRATIC)
 _SATISFIED = int(mujoco.mjtConstraintState.mjCNSTRSTATE_SATISFIED)
+# λ₂ and active₂ of a step without second contacts (read-only: shared by every such step)
+_NO_SECOND_F = np.zeros(0)
+_NO_SECOND_F.setflags(write=False)
+_NO_SECOND_B = np.zeros(0, dtype=bool)
+_NO_SECOND_B.setflags(write=False)
 
 
 class DivergenceError(RuntimeError):
@@ -1822,7 +1827,8 @@ class WheelRailSolver:
         # flange carries is a one-point contact, not a lift)
         was = self.in_contact
         lifting = was & ~touching
-        if lifting.any() and self.options.on_lift == "stop":
+        any_lift = bool(lifting.any())
+        if any_lift and self.options.on_lift == "stop":
             # keep the wheel's (tension) solution for this last step and end the run
             active = active | lifting
             d.efc_force[: d.nefc] = self._efc_force0
@@ -1834,12 +1840,13 @@ class WheelRailSolver:
                 lam2[active2] = lam2_a
             touching |= lifting
             self.stop_requested = True
-        for i in np.flatnonzero(lifting):
-            self.events.append(LiftEvent(d.time, int(i), self.vehicle.names[i], "lift",
-                                         float(self._lift_lambda[i])))
-        for i in np.flatnonzero(touching & ~was):
-            self.events.append(LiftEvent(d.time, int(i), self.vehicle.names[i], "reengage",
-                                         float(gap[i])))
+        if any_lift or (touching != was).any():  # the common step: nothing lifts or lands
+            for i in np.flatnonzero(lifting):
+                self.events.append(LiftEvent(d.time, int(i), self.vehicle.names[i], "lift",
+                                             float(self._lift_lambda[i])))
+            for i in np.flatnonzero(touching & ~was):
+                self.events.append(LiftEvent(d.time, int(i), self.vehicle.names[i],
+                                             "reengage", float(gap[i])))
         self.engaged = active
         self.in_contact = touching
         w_check = np.asarray(cp.w)
@@ -1849,10 +1856,13 @@ class WheelRailSolver:
             w_check[sec["wheel"][active2]] = sec["w"][active2]
         self._check_derail(d, gap, w_check)
         self._apply(d, pre, lam, F)
-        self._track_jumps(d, pre, np.where(active, lam, 0.0), sec)
+        # λ of the carrying rows: the jump tracking's reference and the next Hertz load (one
+        # array, neither writes into it)
+        lam_on = np.where(active, lam, 0.0)
+        self._track_jumps(d, pre, lam_on, sec)
         Ff, FNf, wf = self._apply_second(d, sec, lam2, ft2, Ff, FNf, wf)
         if not self.frozen:
-            self.normal_prev = np.where(self.engaged, lam, 0.0)
+            self.normal_prev = lam_on
         return self._record(pre, lam, F, Ff, FNf, wf, lifting, gap)
 
     def _apply_jump_kick(self, d: mujoco.MjData) -> None:
@@ -1991,7 +2001,7 @@ class WheelRailSolver:
         n = self.n
         m2 = 0 if sec is None else sec["wheel"].size
         gap = np.asarray(pre["cp"].gap)
-        cand = candidate.copy()
+        cand = candidate  # (not written below: the loop's sets are act, trial, tested)
         act = candidate & (self.engaged | (gap <= 0))
         if m2:
             cand = np.concatenate([cand, cand2])
@@ -2008,7 +2018,7 @@ class WheelRailSolver:
                 lam, F, _ = self._solve_system(pre, a0, H, P, h, act, pre["qvel"])
                 negative = (act & (lam < 0)).any()
             if not negative:
-                return lam, F, act, np.zeros(0), np.zeros(0, dtype=bool)
+                return lam, F, act, _NO_SECOND_F, _NO_SECOND_B
             d.efc_force[: d.nefc] = f0
         tested = np.zeros(n + m2, dtype=bool)
         best = None
