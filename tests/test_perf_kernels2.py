@@ -83,8 +83,10 @@ def test_solve_inputs_kernel_matches_numpy() -> None:
 
 MODELS = Path(__file__).resolve().parents[1] / "models"
 # [s] the scene's curve entry: one-point contacts before ~4 s (the pairing's quick test runs
-# every step), two-point contacts after (pairing, second rows and forces run every step)
-T_CHECK_FROM, T_END = 3.8, 4.4
+# every step), two-point contacts after (pairing, second rows and forces run every step; from
+# ~4.4 s every candidate row of most steps carried the step before: the two-point common step,
+# with a row that pulls on one of them)
+T_CHECK_FROM, T_END = 3.8, 4.5
 
 
 @pytest.fixture(scope="module")
@@ -163,6 +165,40 @@ def two_point_checks() -> dict:
         d.xfrc_applied[:] = xa
         return a
 
+    aset = s._active_set
+    worst.update(active_set=0, two_point_common=0)
+
+    def active_set(d, pre, a0, H, P, h, candidate, sec=None, cand2=None):
+        # the two-point common step against the LCP loop alone, from the same state
+        held = (d.efc_force.copy(), d.efc_state.copy(), s._qacc_next_or_none(),
+                s._creep_stiffness.copy())
+        if sec is not None:
+            act = candidate & (s.engaged | (np.asarray(pre["cp"].gap) <= 0))
+            a2 = cand2 & ((s.second_prev[sec["wheel"]] > 0) | (sec["gap"] <= 0))
+            worst["two_point_common"] += int(not ((candidate & ~act).any()
+                                                  or (cand2 & ~a2).any()))
+        a = aset(d, pre, a0, H, P, h, candidate, sec, cand2)
+        after = (d.efc_force.copy(), d.efc_state.copy(), s._qacc_next_or_none(),
+                 s._creep_stiffness.copy())
+        d.efc_force[:], d.efc_state[:] = held[0], held[1]
+        s._qacc_next = None if held[2] is None else held[2].copy()
+        s._creep_stiffness[:] = held[3]
+        s._two_point_common = False
+        try:
+            b = aset(d, pre, a0, H, P, h, candidate, sec, cand2)
+        finally:
+            s._two_point_common = True
+        # exact: both run the same compiled solve on the same inputs and state (the loop's
+        # first pass is the common step's one solve)
+        for u, v in zip(a, b, strict=True):
+            np.testing.assert_array_equal(u, v)
+        for u, v in zip(after, (d.efc_force, d.efc_state, s._qacc_next_or_none(),
+                                s._creep_stiffness), strict=True):
+            np.testing.assert_array_equal(u, v)
+        worst["active_set"] += 1
+        return a
+
+    s._active_set = active_set
     s._pair_possible, s._pair_contacts_fast = pair_possible, pair_fast
     s._second_rows, s._apply_second_friction, s._apply_second = (second_rows, friction,
                                                                  apply_second)
@@ -189,3 +225,12 @@ def test_second_rows_and_forces_match_numpy(two_point_checks) -> None:
     for k in ("Q", "normal", "gap", "J", "J_rate", "v_material", "friction", "xfrc",
               "records"):
         assert w[k] <= 1e-13, (k, w[k])
+
+
+def test_two_point_common_step_matches_lcp_loop(two_point_checks) -> None:
+    """The two-point common step (every candidate row carried last step: one solve) returns
+    what the principal-pivoting loop returns on the same state (checked exactly in the
+    fixture); it must have been taken on the curve entry's two-point steps."""
+    w = two_point_checks
+    assert w["active_set"] > 0
+    assert w["two_point_common"] > 0

@@ -436,6 +436,9 @@ class WheelRailSolver:
     geometry: Any = None
     mechanics: Any = None
     surfaces: Any = None
+    # the two-point common step of _active_set (every candidate row carried last step: one
+    # solve, the loop only where a row pulls); False: always the loop (its test's reference)
+    _two_point_common = True
 
     def __post_init__(self) -> None:
         if self.options.normal not in ("equality", "contact"):
@@ -2019,6 +2022,19 @@ class WheelRailSolver:
                 negative = (act & (lam < 0)).any()
             if not negative:
                 return lam, F, act, _NO_SECOND_F, _NO_SECOND_B
+            d.efc_force[: d.nefc] = f0
+        elif m2 and self._two_point_common and not (cand & ~act).any():
+            # the two-point common step: every candidate row (main and second) carried last
+            # step. The loop below would solve this set once, find nothing pending and keep
+            # that solution: the same solve and test, without its bookkeeping (the loop runs
+            # from here where a row pulls)
+            extra = self._extra_rows(sec, act[n:])
+            lam, F, lx = self._solve_system(pre, a0, H, P, h, act[:n], pre["qvel"],
+                                            extra=extra)
+            if not ((act[:n] & (lam < 0)).any() or (lx < 0).any()):
+                lam2 = np.zeros(m2)
+                lam2[act[n:]] = lx
+                return lam, F, act[:n], lam2, act[n:]
             d.efc_force[: d.nefc] = f0
         tested = np.zeros(n + m2, dtype=bool)
         best = None
