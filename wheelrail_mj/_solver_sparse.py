@@ -170,6 +170,106 @@ def _chol_solve(S, W):
 
 
 @_jit
+def _free_velocity(qvel, a0, use_damping, h, Mvals, LK, LKinv, rownnz, rowadr, colind):
+    """v + h K⁻¹ M a0 (Euler's update without the layer's forces; K = M + h diag(damping) where
+    the integrator treats damping implicitly, else v + h a0), over MuJoCo's sparse M."""
+    nv = qvel.shape[0]
+    vfree = qvel.copy()
+    if use_damping:
+        Ma = np.zeros(nv)
+        for i in range(nv):
+            s = rowadr[i]
+            e = s + rownnz[i] - 1
+            acc = Mvals[e] * a0[i]
+            for adr in range(s, e):
+                c = colind[adr]
+                acc += Mvals[adr] * a0[c]
+                Ma[c] += Mvals[adr] * a0[i]
+            Ma[i] += acc
+        _solve_full(LK, LKinv, rownnz, rowadr, colind, Ma)
+        for i in range(nv):
+            vfree[i] += h * Ma[i]
+    else:
+        for i in range(nv):
+            vfree[i] += h * a0[i]
+    return vfree
+
+
+@_jit
+def _island_layer_solve(JG, ri, kg, kn, E, theta_min, stiffness_out, b_normal, Jv, implicit,
+                        Jc_qvel):
+    """The layer system of one island and its solution (rows as in ``solve_system_kernel``):
+    θ per wheel from the Gershgorin bound of E JG over its creep block (``solver.creep_theta``;
+    the bound into ``stiffness_out``), then A x = rhs with A = [JG (normal rows); I + θ E JG
+    (creep rows)]. ``ri`` (kg,) are the island's rows (< kn normal, else 3 per wheel, a wheel's
+    three consecutive)."""
+    # θ per wheel (solver.creep_theta): Gershgorin bound of E JG over the creep block
+    theta = np.full(kg, theta_min)
+    for a_ in range(kg):
+        r = ri[a_]
+        if r < kn:
+            continue
+        wh = (r - kn) // 3
+        p = (r - kn) % 3
+        # the wheel's three creep rows are consecutive in ri (same body, same island)
+        first = a_ - p
+        x = 0.0
+        for b_ in range(kg):
+            if ri[b_] < kn:
+                continue
+            e = 0.0
+            for q in range(3):
+                e += E[wh, p, q] * JG[first + q, b_]
+            x += abs(e)
+        if p == 0:
+            theta[a_] = x
+        elif x > theta[first]:
+            theta[first] = x
+        if p == 2:
+            th = theta_min
+            xm = theta[first]
+            stiffness_out[wh] = xm
+            if xm > 0.0 and 1.0 - THETA_GUARD / xm > th:
+                th = 1.0 - THETA_GUARD / xm
+            th = min(th, 1.0)
+            theta[first] = th
+            theta[first + 1] = th
+            theta[first + 2] = th
+    # the layer system of this island (rows as in solve_system_kernel)
+    A = np.zeros((kg, kg))
+    rhs = np.zeros(kg)
+    for a_ in range(kg):
+        r = ri[a_]
+        if r < kn:
+            for b_ in range(kg):
+                A[a_, b_] = JG[a_, b_]
+            rhs[a_] = b_normal[r] - Jv[r]
+            continue
+        wh = (r - kn) // 3
+        p = (r - kn) % 3
+        first = a_ - p
+        if implicit:
+            th = theta[a_]
+            for b_ in range(kg):
+                acc = 0.0
+                for q in range(3):
+                    acc += E[wh, p, q] * JG[first + q, b_]
+                A[a_, b_] = th * acc
+            acc = 0.0
+            for q in range(3):
+                acc += E[wh, p, q] * (th * Jv[kn + 3 * wh + q]
+                                      + (1.0 - th) * Jc_qvel[3 * wh + q])
+            rhs[a_] = -acc
+        else:
+            acc = 0.0
+            for q in range(3):
+                acc += E[wh, p, q] * Jc_qvel[3 * wh + q]
+            rhs[a_] = -acc
+        A[a_, a_] += 1.0
+    return np.linalg.solve(A, rhs)
+
+
+@_jit
 def solve_system_sparse(LD, LDinv, Mvals, rownnz, rowadr, colind, dof_parent, dof_tree, ntree,
                         nefc, sparse, efc_rownnz, efc_rowadr, efc_colind, efc_J, efc_D,
                         efc_state, quadratic, damping, use_damping, h, a0, qvel, Fsrc, f_idx,
@@ -371,24 +471,7 @@ def solve_system_sparse(LD, LDinv, Mvals, rownnz, rowadr, colind, dof_parent, do
             for j in range(nv):
                 a0[j] -= wv0[j]
     # --- free velocity v + h K⁻¹ M a0 (Euler's update without the layer's forces)
-    vfree = qvel.copy()
-    if use_damping:
-        Ma = np.zeros(nv)
-        for i in range(nv):
-            s = rowadr[i]
-            e = s + rownnz[i] - 1
-            acc = Mvals[e] * a0[i]
-            for adr in range(s, e):
-                c = colind[adr]
-                acc += Mvals[adr] * a0[c]
-                Ma[c] += Mvals[adr] * a0[i]
-            Ma[i] += acc
-        _solve_full(LK, LKinv, rownnz, rowadr, colind, Ma)
-        for i in range(nv):
-            vfree[i] += h * Ma[i]
-    else:
-        for i in range(nv):
-            vfree[i] += h * a0[i]
+    vfree = _free_velocity(qvel, a0, use_damping, h, Mvals, LK, LKinv, rownnz, rowadr, colind)
     # --- layer rows on their chains: L⁻ᵀ of F (M and K factors) and of R (K factor)
     r_adr = np.zeros(k + 1, dtype=np.int64)
     for r in range(k):
@@ -527,70 +610,8 @@ def solve_system_sparse(LD, LDinv, Mvals, rownnz, rowadr, colind, dof_parent, do
             B = ZR @ ZCk.T
             JG -= B @ _chol_solve(S, W)
         JG *= h
-        # θ per wheel (solver.creep_theta): Gershgorin bound of E JG over the creep block
-        theta = np.full(kg, theta_min)
-        for a_ in range(kg):
-            r = ri[a_]
-            if r < kn:
-                continue
-            wh = (r - kn) // 3
-            p = (r - kn) % 3
-            # the wheel's three creep rows are consecutive in ri (same body, same island)
-            first = a_ - p
-            x = 0.0
-            for b_ in range(kg):
-                if ri[b_] < kn:
-                    continue
-                e = 0.0
-                for q in range(3):
-                    e += E[wh, p, q] * JG[first + q, b_]
-                x += abs(e)
-            if p == 0:
-                theta[a_] = x
-            elif x > theta[first]:
-                theta[first] = x
-            if p == 2:
-                th = theta_min
-                xm = theta[first]
-                stiffness_out[wh] = xm
-                if xm > 0.0 and 1.0 - THETA_GUARD / xm > th:
-                    th = 1.0 - THETA_GUARD / xm
-                th = min(th, 1.0)
-                theta[first] = th
-                theta[first + 1] = th
-                theta[first + 2] = th
-        # the layer system of this island (rows as in solve_system_kernel)
-        A = np.zeros((kg, kg))
-        rhs = np.zeros(kg)
-        for a_ in range(kg):
-            r = ri[a_]
-            if r < kn:
-                for b_ in range(kg):
-                    A[a_, b_] = JG[a_, b_]
-                rhs[a_] = b_normal[r] - Jv[r]
-                continue
-            wh = (r - kn) // 3
-            p = (r - kn) % 3
-            first = a_ - p
-            if implicit:
-                th = theta[a_]
-                for b_ in range(kg):
-                    acc = 0.0
-                    for q in range(3):
-                        acc += E[wh, p, q] * JG[first + q, b_]
-                    A[a_, b_] = th * acc
-                acc = 0.0
-                for q in range(3):
-                    acc += E[wh, p, q] * (th * Jv[kn + 3 * wh + q]
-                                          + (1.0 - th) * Jc_qvel[3 * wh + q])
-                rhs[a_] = -acc
-            else:
-                acc = 0.0
-                for q in range(3):
-                    acc += E[wh, p, q] * Jc_qvel[3 * wh + q]
-                rhs[a_] = -acc
-            A[a_, a_] += 1.0
-        x = np.linalg.solve(A, rhs)
+        x = _island_layer_solve(JG, ri, kg, kn, E, theta_min, stiffness_out, b_normal, Jv,
+                                implicit, Jc_qvel)
         for a_ in range(kg):
             sol[ri[a_]] = x[a_]
     dq = np.zeros(nv)
@@ -948,24 +969,7 @@ def solve_system_chain(LD, LDinv, Mvals, rownnz, rowadr, colind, dof_parent, dof
             for j in range(nv):
                 a0[j] -= wv0[j]
     # --- free velocity v + h K⁻¹ M a0 (Euler's update without the layer's forces)
-    vfree = qvel.copy()
-    if use_damping:
-        Ma = np.zeros(nv)
-        for i in range(nv):
-            s = rowadr[i]
-            e = s + rownnz[i] - 1
-            acc = Mvals[e] * a0[i]
-            for adr in range(s, e):
-                c = colind[adr]
-                acc += Mvals[adr] * a0[c]
-                Ma[c] += Mvals[adr] * a0[i]
-            Ma[i] += acc
-        _solve_full(LK, LKinv, rownnz, rowadr, colind, Ma)
-        for i in range(nv):
-            vfree[i] += h * Ma[i]
-    else:
-        for i in range(nv):
-            vfree[i] += h * a0[i]
+    vfree = _free_velocity(qvel, a0, use_damping, h, Mvals, LK, LKinv, rownnz, rowadr, colind)
     # --- layer rows on their chains: L⁻ᵀ of F (M and K factors) and of R (K factor)
     r_adr = np.zeros(k + 1, dtype=np.int64)
     for r in range(k):
@@ -1073,70 +1077,8 @@ def solve_system_chain(LD, LDinv, Mvals, rownnz, rowadr, colind, dof_parent, dof
             Ut = np.ascontiguousarray((Li @ (ZCk_ @ ZR.T)).T)  # (L⁻¹ Bᵀ)ᵀ
             JG -= Ut @ T
         JG *= h
-        # θ per wheel (solver.creep_theta): Gershgorin bound of E JG over the creep block
-        theta = np.full(kg, theta_min)
-        for a_ in range(kg):
-            r = ri[a_]
-            if r < kn:
-                continue
-            wh = (r - kn) // 3
-            p = (r - kn) % 3
-            # the wheel's three creep rows are consecutive in ri (same body, same island)
-            first = a_ - p
-            x = 0.0
-            for b_ in range(kg):
-                if ri[b_] < kn:
-                    continue
-                e = 0.0
-                for q in range(3):
-                    e += E[wh, p, q] * JG[first + q, b_]
-                x += abs(e)
-            if p == 0:
-                theta[a_] = x
-            elif x > theta[first]:
-                theta[first] = x
-            if p == 2:
-                th = theta_min
-                xm = theta[first]
-                stiffness_out[wh] = xm
-                if xm > 0.0 and 1.0 - THETA_GUARD / xm > th:
-                    th = 1.0 - THETA_GUARD / xm
-                th = min(th, 1.0)
-                theta[first] = th
-                theta[first + 1] = th
-                theta[first + 2] = th
-        # the layer system of this island (rows as in solve_system_kernel)
-        A = np.zeros((kg, kg))
-        rhs = np.zeros(kg)
-        for a_ in range(kg):
-            r = ri[a_]
-            if r < kn:
-                for b_ in range(kg):
-                    A[a_, b_] = JG[a_, b_]
-                rhs[a_] = b_normal[r] - Jv[r]
-                continue
-            wh = (r - kn) // 3
-            p = (r - kn) % 3
-            first = a_ - p
-            if implicit:
-                th = theta[a_]
-                for b_ in range(kg):
-                    acc = 0.0
-                    for q in range(3):
-                        acc += E[wh, p, q] * JG[first + q, b_]
-                    A[a_, b_] = th * acc
-                acc = 0.0
-                for q in range(3):
-                    acc += E[wh, p, q] * (th * Jv[kn + 3 * wh + q]
-                                          + (1.0 - th) * Jc_qvel[3 * wh + q])
-                rhs[a_] = -acc
-            else:
-                acc = 0.0
-                for q in range(3):
-                    acc += E[wh, p, q] * Jc_qvel[3 * wh + q]
-                rhs[a_] = -acc
-            A[a_, a_] += 1.0
-        x = np.linalg.solve(A, rhs)
+        x = _island_layer_solve(JG, ri, kg, kn, E, theta_min, stiffness_out, b_normal, Jv,
+                                implicit, Jc_qvel)
         for a_ in range(kg):
             sol[ri[a_]] = x[a_]
     dq = np.zeros(nv)

@@ -1678,6 +1678,22 @@ class WheelRailSolver:
         F = sol[kn:].reshape(n, 3)
         return lam, F, sol[idx_n.size: kn]
 
+    def _solve_indices(self, engaged: np.ndarray) -> tuple:
+        """The sparse solve's index arrays of an engaged pattern (its normal rows, the rows'
+        bodies, force-row and rate-row indices), made once per pattern (it rarely changes)."""
+        key = engaged.tobytes()
+        ix = self._solve_idx.get(key)
+        if ix is None:
+            if len(self._solve_idx) > 64:  # bounded: a run visits a handful of patterns
+                self._solve_idx.clear()
+            n = self.n
+            idx_n = np.flatnonzero(engaged)
+            ix = self._solve_idx[key] = (
+                idx_n, np.concatenate([self.carrier_body[idx_n], self._row_body[n: 4 * n]]),
+                np.concatenate([idx_n, self._creep_rows]),
+                np.concatenate([np.arange(idx_n.size), self._no_rate[idx_n.size:]]))
+        return ix
+
     def _solve_system_fast(self, pre: dict, a0, M, use_damping, h: float, engaged: np.ndarray,
                            qvel: np.ndarray, fixed_normal: np.ndarray | None = None,
                            extra: tuple | None = None):
@@ -1688,17 +1704,7 @@ class WheelRailSolver:
         nv = qvel.shape[0]
         cont = engaged if fixed_normal is None else np.zeros(n, dtype=bool)
         in_contact = engaged if fixed_normal is None else fixed_normal > 0
-        # the index arrays of an engaged pattern, made once (the pattern rarely changes)
-        key = cont.tobytes()
-        ix = self._solve_idx.get(key)
-        if ix is None:
-            if len(self._solve_idx) > 64:  # bounded: a run visits a handful of patterns
-                self._solve_idx.clear()
-            idx_n = np.flatnonzero(cont)
-            ix = self._solve_idx[key] = (
-                idx_n, np.concatenate([self.carrier_body[idx_n], self._row_body[n: 4 * n]]),
-                np.concatenate([idx_n, self._creep_rows]),
-                np.concatenate([np.arange(idx_n.size), self._no_rate[idx_n.size:]]))
+        ix = self._solve_indices(cont)
         idx_n = ix[0]
         mx = 0 if extra is None else extra[2].size
         kn = idx_n.size + mx
@@ -1771,16 +1777,7 @@ class WheelRailSolver:
         ``act`` pulls)."""
         n = self.n
         d = self._data
-        key = act.tobytes()
-        ix = self._solve_idx.get(key)
-        if ix is None:
-            if len(self._solve_idx) > 64:  # bounded: a run visits a handful of patterns
-                self._solve_idx.clear()
-            idx_n = np.flatnonzero(act)
-            ix = self._solve_idx[key] = (
-                idx_n, np.concatenate([self.carrier_body[idx_n], self._row_body[n: 4 * n]]),
-                np.concatenate([idx_n, self._creep_rows]),
-                np.concatenate([np.arange(idx_n.size), self._no_rate[idx_n.size:]]))
+        ix = self._solve_indices(act)
         idx_n, row_body, f_idx, r_idx = ix
         Jn = pre["Jn"]
         r_src = pre["Jn_rate"]
