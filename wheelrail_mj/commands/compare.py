@@ -69,6 +69,15 @@ _INTEGRATORS = {
 }  # mjtIntegrator values
 
 
+
+
+def _gap_carrying(series: dict) -> np.ndarray:
+    """(k, n) where a record's gap is a constraint error: the main contact carries (the
+    layer's modes, ``gap_carrying``), or the wheel carries at all (native: its penetration)."""
+    if "gap_carrying" in series:
+        return np.asarray(series["gap_carrying"])
+    return np.asarray(series["normal_force"]) > 0
+
 def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("model", help="annotated MJCF file (docs/mjcf_annotations.md)")
     p.add_argument("--track", default=None, help="track layout overriding the model's")
@@ -360,7 +369,7 @@ def metrics(series: dict[str, Any]) -> dict[str, float]:
         "amplitude_ratio": a1 / a0 if a0 > 0 else math.nan,
         "attack_angle_rad": float(np.max(np.abs(att[half:]))),
         "speed_loss": float(1.0 - v[-1] / v[keep][0]),
-        "gap_m": float(np.nanmax(np.where(np.asarray(series["normal_force"])[keep] > 0,
+        "gap_m": float(np.nanmax(np.where(_gap_carrying(series)[keep],
                                           np.abs(np.asarray(series["gap"])[keep]), np.nan),
                                  initial=0.0)),
         "us_per_step": 1e6 * wall / max(steps, 1),
@@ -474,8 +483,7 @@ def plot_series(series: dict[str, dict[str, Any]], path: Path, title: str = "") 
         ax[2].plot(x, np.asarray(s["normal_force"])[:, 0] / 1e3, lw=lw)
         v = np.asarray(s["speed"])
         ax[3].plot(x, v.mean(axis=1) if v.ndim == 2 else v, lw=lw)
-        carrying = np.where(np.asarray(s["normal_force"]) > 0, np.abs(np.asarray(s["gap"])),
-                            0.0)
+        carrying = np.where(_gap_carrying(s), np.abs(np.asarray(s["gap"])), 0.0)
         ax[4].plot(x, 1e6 * np.nanmax(carrying, axis=1), lw=lw)
     ax[0].set_ylabel("lateral y,\nleading ws [mm]")
     ax[1].set_ylabel("attack angle,\nleading ws [mrad]")
@@ -514,6 +522,8 @@ def _simulation_series(path: Path, mode: str, args: argparse.Namespace) -> dict[
     # the wheel's normal load: its main contact and its second (flange or two-point) contact,
     # as the native mode's sum over a wheel's tread and flange geoms
     arrays = dict(res.arrays)
+    # h1 is the main contact's gap: its constraint error only where that contact carries
+    carrying = np.asarray(arrays["normal_force"]) > 0
     arrays["normal_force"] = np.asarray(arrays["normal_force"]) + np.asarray(
         arrays["flange_force"])
     s = {
@@ -530,6 +540,7 @@ def _simulation_series(path: Path, mode: str, args: argparse.Namespace) -> dict[
         )
     }
     s.update(
+        gap_carrying=carrying,
         weight=float(m.body_mass.sum() * -m.opt.gravity[2]),
         steps=int(info["steps"]),
         wall_time_s=float(info["wall_time_s"]),
