@@ -1810,16 +1810,9 @@ class WheelRailSolver:
         pre = self._prepare(m, d)
         cp = pre["cp"]
         gap = np.asarray(cp.gap)
-        Ff, FNf, wf = self._flange(d, pre)
-        self._apply_flange(d, Ff)
         sec = self._second_rows(m, d, pre)
-        ft2 = self._apply_second_friction(d, sec)
-        self._apply_jump_kick(d)
-        a0, H, P = self._a0_and_maps(m, d, h)
-        candidate = self._contact_candidates(pre, gap, h)
-        cand2 = None if sec is None else self._second_candidates(sec, pre["qvel"], h)
-        lam, F, active, lam2, active2 = self._active_set(d, pre, a0, H, P, h, candidate,
-                                                         sec, cand2)
+        (Ff, FNf, wf), ft2, (a0, H, P), (lam, F, active, lam2, active2) = self._joint_solve(
+            m, d, pre, sec, h)
         touching = active.copy()
         if sec is not None:
             touching[sec["wheel"][active2]] = True
@@ -1864,6 +1857,23 @@ class WheelRailSolver:
         if not self.frozen:
             self.normal_prev = lam_on
         return self._record(pre, lam, F, Ff, FNf, wf, lifting, gap)
+
+    def _joint_solve(self, m: mujoco.MjModel, d: mujoco.MjData, pre: dict, sec: dict | None,
+                     h: float) -> tuple:
+        """Both normal modes' joint solve: the forces known before it applied (the flange law,
+        the second contacts' dry friction, a contact jump's kick), MuJoCo's a0 and maps, then
+        the LCP of the normal rows (main and second contacts) with the creep rows.
+
+        Returns ((Ff, FNf, wf), ft2, (a0, H, P), (λ, F, active, λ2, active2))."""
+        Ff, FNf, wf = self._flange(d, pre)
+        self._apply_flange(d, Ff)
+        ft2 = self._apply_second_friction(d, sec)
+        self._apply_jump_kick(d)
+        a0, H, P = self._a0_and_maps(m, d, h)
+        candidate = self._contact_candidates(pre, np.asarray(pre["cp"].gap), h)
+        cand2 = None if sec is None else self._second_candidates(sec, pre["qvel"], h)
+        return (Ff, FNf, wf), ft2, (a0, H, P), self._active_set(d, pre, a0, H, P, h, candidate,
+                                                                 sec, cand2)
 
     def _apply_jump_kick(self, d: mujoco.MjData) -> None:
         """Add the impulse the kicks around last step's contact jumps missed
@@ -2320,15 +2330,8 @@ class WheelRailSolver:
         # 5–13 mm/s of creep velocity on the B4x4 in the 30 m curve). So the creep forces come
         # from the equality mode's joint solve of the same rows (before the contacts are
         # injected), and MuJoCo's solver then finds the normal forces with them present.
-        Ff, FNf, wf = self._flange(d, pre)
-        self._apply_flange(d, Ff)
-        ft2 = self._apply_second_friction(d, sec)
-        self._apply_jump_kick(d)
-        a0e, He, Pe = self._a0_and_maps(m, d, h)
-        candidate = self._contact_candidates(pre, gap, h)
-        cand2 = None if sec is None else self._second_candidates(sec, pre["qvel"], h)
-        _lam, F_joint, active, _lam2, act2 = self._active_set(d, pre, a0e, He, Pe, h, candidate,
-                                                               sec, cand2)
+        (Ff, FNf, wf), ft2, _maps, (_lam, F_joint, active, _lam2, act2) = self._joint_solve(
+            m, d, pre, sec, h)
         self.engaged = active
         first = d.ncon
         pos = pre["Qw"]
