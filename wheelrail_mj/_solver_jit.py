@@ -37,6 +37,79 @@ THETA_GUARD = 2.0
 
 
 @_jit
+def layer_solve(JG, ri, kg, kn, E, theta_min, stiffness_out, b_normal, Jv, implicit, Jc_qvel):
+    """The layer system and its solution, over an island's rows ``ri`` (kg,) or all rows
+    (``ri = arange(k)``, :func:`solve_system_kernel`): θ per wheel from the Gershgorin bound of
+    E JG over its creep block (``solver.creep_theta``; the bound into ``stiffness_out``), then
+    A x = rhs with A = [JG (normal rows, ri < kn); I + θ E JG (creep rows, 3 per wheel,
+    consecutive)], rhs = [b_normal − J v_free; −E (θ J v_free + (1 − θ) J_c q̇)]."""
+    # θ per wheel (solver.creep_theta): Gershgorin bound of E JG over the creep block
+    theta = np.full(kg, theta_min)
+    for a_ in range(kg):
+        r = ri[a_]
+        if r < kn:
+            continue
+        wh = (r - kn) // 3
+        p = (r - kn) % 3
+        # the wheel's three creep rows are consecutive in ri (same body, same island)
+        first = a_ - p
+        x = 0.0
+        for b_ in range(kg):
+            if ri[b_] < kn:
+                continue
+            e = 0.0
+            for q in range(3):
+                e += E[wh, p, q] * JG[first + q, b_]
+            x += abs(e)
+        if p == 0:
+            theta[a_] = x
+        elif x > theta[first]:
+            theta[first] = x
+        if p == 2:
+            th = theta_min
+            xm = theta[first]
+            stiffness_out[wh] = xm
+            if xm > 0.0 and 1.0 - THETA_GUARD / xm > th:
+                th = 1.0 - THETA_GUARD / xm
+            th = min(th, 1.0)
+            theta[first] = th
+            theta[first + 1] = th
+            theta[first + 2] = th
+    # the layer system of this island (rows as in solve_system_kernel)
+    A = np.zeros((kg, kg))
+    rhs = np.zeros(kg)
+    for a_ in range(kg):
+        r = ri[a_]
+        if r < kn:
+            for b_ in range(kg):
+                A[a_, b_] = JG[a_, b_]
+            rhs[a_] = b_normal[r] - Jv[r]
+            continue
+        wh = (r - kn) // 3
+        p = (r - kn) % 3
+        first = a_ - p
+        if implicit:
+            th = theta[a_]
+            for b_ in range(kg):
+                acc = 0.0
+                for q in range(3):
+                    acc += E[wh, p, q] * JG[first + q, b_]
+                A[a_, b_] = th * acc
+            acc = 0.0
+            for q in range(3):
+                acc += E[wh, p, q] * (th * Jv[kn + 3 * wh + q]
+                                      + (1.0 - th) * Jc_qvel[3 * wh + q])
+            rhs[a_] = -acc
+        else:
+            acc = 0.0
+            for q in range(3):
+                acc += E[wh, p, q] * Jc_qvel[3 * wh + q]
+            rhs[a_] = -acc
+        A[a_, a_] += 1.0
+    return np.linalg.solve(A, rhs)
+
+
+@_jit
 def point_rows_kernel(cdof, subtree_com, body_rootid, body_dofadr, body_dofnum, body_parentid,
                       dof_parentid, body, point, dirs, rotational, out, clear=True):
     """Rows ``dᵀ Jp(point)`` (translational) or ``dᵀ Jr`` (rotational) of points on bodies.
@@ -154,53 +227,8 @@ def solve_system_kernel(M, nefc, sparse, rownnz, rowadr, colind, efc_J, efc_D, e
         vfree = qvel + h * a0
     JG = h * (Jrow @ Y)  # (k, k)
     Jv = Jrow @ vfree
-    A = np.zeros((k, k))
-    b = np.zeros(k)
-    for i in range(kn):
-        for j in range(k):
-            A[i, j] = JG[i, j]
-        b[i] = b_normal[i] - Jv[i]
-    n = E.shape[0]
-    # θ per wheel (solver.creep_theta): Gershgorin bound x of E JG over the creep block
-    theta = np.empty(n)
-    for w in range(n):
-        x = 0.0
-        for p in range(3):
-            acc = 0.0
-            for j in range(3 * n):
-                e = 0.0
-                for q in range(3):
-                    e += E[w, p, q] * JG[kn + 3 * w + q, kn + j]
-                acc += abs(e)
-            if acc > x:
-                x = acc
-        th = theta_min
-        if x > 0.0 and 1.0 - THETA_GUARD / x > th:
-            th = 1.0 - THETA_GUARD / x
-        theta[w] = min(th, 1.0)
-        stiffness_out[w] = x
-    for w in range(n):
-        th = theta[w]
-        for p in range(3):
-            i = kn + 3 * w + p
-            if implicit:
-                for j in range(k):
-                    acc = 0.0
-                    for q in range(3):
-                        acc += E[w, p, q] * JG[kn + 3 * w + q, j]
-                    A[i, j] = th * acc
-                acc = 0.0
-                for q in range(3):
-                    r = kn + 3 * w + q
-                    acc += E[w, p, q] * (th * Jv[r] + (1.0 - th) * Jc_qvel[3 * w + q])
-                b[i] = -acc
-            else:
-                acc = 0.0
-                for q in range(3):
-                    acc += E[w, p, q] * Jc_qvel[3 * w + q]
-                b[i] = -acc
-            A[i, i] += 1.0
-    return np.linalg.solve(A, b)
+    return layer_solve(JG, np.arange(k), k, kn, E, theta_min, stiffness_out, b_normal, Jv,
+                       implicit, Jc_qvel)
 
 
 @_jit
@@ -330,6 +358,19 @@ def world_rows_kernel(packed, R, origin, x_site, frame_R, Qw, Pw, Tw, Rw, cos_a,
 
 
 @_jit
+def _point_velocity(cvel, subtree_com, body_rootid, body, point):
+    """World velocity of the point ``point`` (3,) fixed to ``body``, from MuJoCo's ``cvel``
+    (rotation, translation at the subtree com of the body's root)."""
+    rt = body_rootid[body]
+    ox = point[0] - subtree_com[rt, 0]
+    oy = point[1] - subtree_com[rt, 1]
+    oz = point[2] - subtree_com[rt, 2]
+    return (cvel[body, 3] + cvel[body, 1] * oz - cvel[body, 2] * oy,
+            cvel[body, 4] + cvel[body, 2] * ox - cvel[body, 0] * oz,
+            cvel[body, 5] + cvel[body, 0] * oy - cvel[body, 1] * ox)
+
+
+@_jit
 def flange_kernel(fp, R, origin, has, wf, xipos, cvel, subtree_com, body_rootid, wheel, carrier,
                   k_rail, c_rail, mu, v_reg, xfrc, F, FN, wf_out, Qf):
     """Flange force of §1.4.3 (mechanics.flange.flange_force) at the fixed flange points, and
@@ -360,22 +401,8 @@ def flange_kernel(fp, R, origin, has, wf, xipos, cvel, subtree_com, body_rootid,
         cosa = 1.0 / np.sqrt(1.0 + ta * ta)
         pen = -fp[i, _O_GAP] * cosa if has[i] else 0.0
         # material point of the wheel (m) and frozen point of the carrier (f) at Qf
-        bm = wheel[i]
-        rm = body_rootid[bm]
-        ox = Qf[i, 0] - subtree_com[rm, 0]
-        oy = Qf[i, 1] - subtree_com[rm, 1]
-        oz = Qf[i, 2] - subtree_com[rm, 2]
-        vm0 = cvel[bm, 3] + cvel[bm, 1] * oz - cvel[bm, 2] * oy
-        vm1 = cvel[bm, 4] + cvel[bm, 2] * ox - cvel[bm, 0] * oz
-        vm2 = cvel[bm, 5] + cvel[bm, 0] * oy - cvel[bm, 1] * ox
-        bf = carrier[i]
-        rf = body_rootid[bf]
-        ox = Qf[i, 0] - subtree_com[rf, 0]
-        oy = Qf[i, 1] - subtree_com[rf, 1]
-        oz = Qf[i, 2] - subtree_com[rf, 2]
-        vf0 = cvel[bf, 3] + cvel[bf, 1] * oz - cvel[bf, 2] * oy
-        vf1 = cvel[bf, 4] + cvel[bf, 2] * ox - cvel[bf, 0] * oz
-        vf2 = cvel[bf, 5] + cvel[bf, 0] * oy - cvel[bf, 1] * ox
+        vm0, vm1, vm2 = _point_velocity(cvel, subtree_com, body_rootid, wheel[i], Qf[i])
+        vf0, vf1, vf2 = _point_velocity(cvel, subtree_com, body_rootid, carrier[i], Qf[i])
         rate = -(vf0 * nf0 + vf1 * nf1 + vf2 * nf2)
         if not (np.isfinite(pen) and np.isfinite(rate) and np.isfinite(nf0)
                 and np.isfinite(nf1) and np.isfinite(nf2) and np.isfinite(vm0)

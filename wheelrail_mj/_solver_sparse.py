@@ -28,7 +28,7 @@ import numpy as np
 
 from ._numba import AVAILABLE  # noqa: F401 - re-exported: solver checks _jit.AVAILABLE
 from ._numba import jit as _jit
-from ._solver_jit import THETA_GUARD
+from ._solver_jit import layer_solve
 
 
 def body_chains(body_dofadr: np.ndarray, body_dofnum: np.ndarray, body_parentid: np.ndarray,
@@ -193,80 +193,6 @@ def _free_velocity(qvel, a0, use_damping, h, Mvals, LK, LKinv, rownnz, rowadr, c
         for i in range(nv):
             vfree[i] += h * a0[i]
     return vfree
-
-
-@_jit
-def _island_layer_solve(JG, ri, kg, kn, E, theta_min, stiffness_out, b_normal, Jv, implicit,
-                        Jc_qvel):
-    """The layer system of one island and its solution (rows as in ``solve_system_kernel``):
-    θ per wheel from the Gershgorin bound of E JG over its creep block (``solver.creep_theta``;
-    the bound into ``stiffness_out``), then A x = rhs with A = [JG (normal rows); I + θ E JG
-    (creep rows)]. ``ri`` (kg,) are the island's rows (< kn normal, else 3 per wheel, a wheel's
-    three consecutive)."""
-    # θ per wheel (solver.creep_theta): Gershgorin bound of E JG over the creep block
-    theta = np.full(kg, theta_min)
-    for a_ in range(kg):
-        r = ri[a_]
-        if r < kn:
-            continue
-        wh = (r - kn) // 3
-        p = (r - kn) % 3
-        # the wheel's three creep rows are consecutive in ri (same body, same island)
-        first = a_ - p
-        x = 0.0
-        for b_ in range(kg):
-            if ri[b_] < kn:
-                continue
-            e = 0.0
-            for q in range(3):
-                e += E[wh, p, q] * JG[first + q, b_]
-            x += abs(e)
-        if p == 0:
-            theta[a_] = x
-        elif x > theta[first]:
-            theta[first] = x
-        if p == 2:
-            th = theta_min
-            xm = theta[first]
-            stiffness_out[wh] = xm
-            if xm > 0.0 and 1.0 - THETA_GUARD / xm > th:
-                th = 1.0 - THETA_GUARD / xm
-            th = min(th, 1.0)
-            theta[first] = th
-            theta[first + 1] = th
-            theta[first + 2] = th
-    # the layer system of this island (rows as in solve_system_kernel)
-    A = np.zeros((kg, kg))
-    rhs = np.zeros(kg)
-    for a_ in range(kg):
-        r = ri[a_]
-        if r < kn:
-            for b_ in range(kg):
-                A[a_, b_] = JG[a_, b_]
-            rhs[a_] = b_normal[r] - Jv[r]
-            continue
-        wh = (r - kn) // 3
-        p = (r - kn) % 3
-        first = a_ - p
-        if implicit:
-            th = theta[a_]
-            for b_ in range(kg):
-                acc = 0.0
-                for q in range(3):
-                    acc += E[wh, p, q] * JG[first + q, b_]
-                A[a_, b_] = th * acc
-            acc = 0.0
-            for q in range(3):
-                acc += E[wh, p, q] * (th * Jv[kn + 3 * wh + q]
-                                      + (1.0 - th) * Jc_qvel[3 * wh + q])
-            rhs[a_] = -acc
-        else:
-            acc = 0.0
-            for q in range(3):
-                acc += E[wh, p, q] * Jc_qvel[3 * wh + q]
-            rhs[a_] = -acc
-        A[a_, a_] += 1.0
-    return np.linalg.solve(A, rhs)
 
 
 @_jit
@@ -610,7 +536,7 @@ def solve_system_sparse(LD, LDinv, Mvals, rownnz, rowadr, colind, dof_parent, do
             B = ZR @ ZCk.T
             JG -= B @ _chol_solve(S, W)
         JG *= h
-        x = _island_layer_solve(JG, ri, kg, kn, E, theta_min, stiffness_out, b_normal, Jv,
+        x = layer_solve(JG, ri, kg, kn, E, theta_min, stiffness_out, b_normal, Jv,
                                 implicit, Jc_qvel)
         for a_ in range(kg):
             sol[ri[a_]] = x[a_]
@@ -1077,7 +1003,7 @@ def solve_system_chain(LD, LDinv, Mvals, rownnz, rowadr, colind, dof_parent, dof
             Ut = np.ascontiguousarray((Li @ (ZCk_ @ ZR.T)).T)  # (L⁻¹ Bᵀ)ᵀ
             JG -= Ut @ T
         JG *= h
-        x = _island_layer_solve(JG, ri, kg, kn, E, theta_min, stiffness_out, b_normal, Jv,
+        x = layer_solve(JG, ri, kg, kn, E, theta_min, stiffness_out, b_normal, Jv,
                                 implicit, Jc_qvel)
         for a_ in range(kg):
             sol[ri[a_]] = x[a_]

@@ -603,13 +603,7 @@ class WheelRailSolver:
             cp = _geometry_mod.rescue_contact(self.surfaces, x_loc, RG_loc, cp, ~valid)
             valid = np.asarray(cp.valid)
         if not valid.all():
-            bad = np.flatnonzero(~valid)
-            for i in bad:
-                self.events.append(LiftEvent(d.time, int(i), v.names[i], "off-rail", np.nan))
-            raise DerailmentStop(
-                f"wheel(s) {', '.join(v.names[i] for i in bad)} left the rail profile at "
-                f"t = {d.time:.6g} s (no contact point on both profiles)"
-            )
+            self._derail_off_rail(d, valid)
         self.warm = cp
         cp = self._tread_contact(cp, x_loc, RG_loc)
         cp = self._pair_contacts(cp, x_loc, RG_loc)
