@@ -1,4 +1,4 @@
-"""Hertz ellipse: worked example of ../shared/reference/README.md, circular limit, N^(1/3)."""
+"""Hertz ellipse: worked example of tests/reference/README.md, circular limit, N^(1/3)."""
 
 from __future__ import annotations
 

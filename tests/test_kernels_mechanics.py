@@ -97,7 +97,7 @@ def test_fused_call_equals_the_three_reference_functions(law):
 
 
 def test_reference_cases_on_the_kernel(reference_dir):
-    # Hertz worked example of ../shared/reference/README.md (wheel r = 0.46 m flat, rail crown
+    # Hertz worked example of tests/reference/README.md (wheel r = 0.46 m flat, rail crown
     # 0.30 m, N = 100 kN, E = 210 GPa, ν = 0.3): a = 7.162 mm, b = 5.387 mm, p0 = 1238 MPa,
     # to the 0.1 %.
     h = hertz_contact(np.array([1.0e5]), 1 / 0.46, 0.0, 1 / 0.30, backend="numba")

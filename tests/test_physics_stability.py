@@ -26,7 +26,7 @@ def _make(dt):
 
 def test_linear_critical_speed_matches_wickens():
     """Reference 1: Wickens' large-creep limit V² = (r0 e/λ)(kψ + e² ky)/(I + m e²) = 222.2 m/s
-    (../shared/reference/README.md). Reference 2: the eigenvalues of the classical 2-DOF linear
+    (tests/reference/README.md). Reference 2: the eigenvalues of the classical 2-DOF linear
     wheelset with this model's own finite Kalker f11, f22 (k11, k22 at the static load):
     233.7 m/s. Both to 3 % (issue): 228.5 m/s at dt = 0.1 ms (+2.8 %, −2.2 %); at 1 ms 228.3 m/s
     (with the β = 1/4 normal rows; with β = 1 it was 223.5, the Euler step's numerical damping).

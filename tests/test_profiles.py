@@ -1,6 +1,6 @@
 """Built-in profiles and their placement: checks against the standards and reference README.
 
-Every expected number comes from the reference README (../shared/reference/README.md), the two
+Every expected number comes from the reference README (tests/reference/README.md), the two
 definition files (s1002_sections.csv, uic60_60E1_head_arcs.csv) or geometry; tolerances are
 justified where they are set.
 """

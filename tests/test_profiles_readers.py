@@ -53,15 +53,15 @@ def _write_csv(path: Path, x, z, header="s_mm,F_mm") -> Path:
 # Manchester benchmark files
 
 
-def test_mbench_s1002_points_match_the_analytic_definition(reference_dir):
+def test_mbench_s1002_points_match_the_analytic_definition(profiles_dir):
     # File convention: y = -s, z = F in mm (mirror.y = 1 turns it into s). README: 1.6e-6 mm.
-    pts = _simpack_points(reference_dir / "profiles" / "MBench_S1002_v3.prw")
+    pts = _simpack_points(profiles_dir / "MBench_S1002_v3.prw")
     s, f = -pts[:, 0], pts[:, 1]
     assert np.max(np.abs(s1002_mod.s1002_mm(s) - f)) < 2e-6
 
 
-def test_mbench_s1002_file_reads_as_analytic_s1002(reference_dir):
-    w = load_wheel_profile("profiles/MBench_S1002_v3.prw", base_dir=reference_dir)
+def test_mbench_s1002_file_reads_as_analytic_s1002(profiles_dir):
+    w = load_wheel_profile("MBench_S1002_v3.prw", base_dir=profiles_dir)
     ref = s1002()
     s = np.linspace(-0.0625, 0.060, 20001)
     # Through the points (0.33..0.39 mm apart): a cubic through exact points of S1002 misses the
@@ -81,8 +81,8 @@ def test_mbench_s1002_file_reads_as_analytic_s1002(reference_dir):
 
 
 @pytest.mark.parametrize("name", ["MBench_UIC60_v3.prr", "MBench_UIC60_v3.ban"])
-def test_mbench_uic60_rail_is_uninclined_and_matches_60e1(reference_dir, name):
-    r = load_rail_profile(reference_dir / "profiles" / name)
+def test_mbench_uic60_rail_is_uninclined_and_matches_60e1(profiles_dir, name):
+    r = load_rail_profile(profiles_dir / name)
     # The file is drawn inclined 1:40 (README; the .prr says "already canted", the .ban says
     # nothing): the shape gives it and the reader rotates it upright.
     assert r.inclination_removed == pytest.approx(math.atan(1 / 40), abs=1e-12)
@@ -105,9 +105,9 @@ def test_mbench_uic60_rail_is_uninclined_and_matches_60e1(reference_dir, name):
     assert dn.max() < 0.05 * MM
 
 
-def test_mbench_prr_and_ban_agree(reference_dir):
-    a = load_rail_profile(reference_dir / "profiles" / "MBench_UIC60_v3.prr")
-    b = load_rail_profile(reference_dir / "profiles" / "MBench_UIC60_v3.ban")
+def test_mbench_prr_and_ban_agree(profiles_dir):
+    a = load_rail_profile(profiles_dir / "MBench_UIC60_v3.prr")
+    b = load_rail_profile(profiles_dir / "MBench_UIC60_v3.ban")
     y = np.linspace(-0.036, 0.036, 1001)
     np.testing.assert_allclose(a.eval(y)[0], b.eval(y)[0], atol=1e-12)
 
@@ -149,11 +149,11 @@ def test_miniprof_wheel_with_vertical_and_overhanging_back_face(tmp_path):
     assert np.max(np.abs(w.eval(x)[0] - s1002().eval(x)[0])) < 1e-6
 
 
-def test_simpack_rail_upright_and_rail_csv(tmp_path, reference_dir):
+def test_simpack_rail_upright_and_rail_csv(tmp_path, profiles_dir):
     # An upright UIC60 written as SIMPACK .prr (y field side, z down, mm) and as CSV in m.
     y = np.linspace(-36.0, 36.0, 721)
     z = uic60_mod.uic60_mm(y)
-    src = (reference_dir / "profiles" / "MBench_UIC60_v3.prr").read_text().splitlines()
+    src = (profiles_dir / "MBench_UIC60_v3.prr").read_text().splitlines()
     i = next(k for k, ln in enumerate(src) if ln.strip() == "point.begin")
     j = next(k for k, ln in enumerate(src) if ln.strip() == "point.end")
     body = [f"{a:.9E}\t{-b:.9E}" for a, b in zip(y, z, strict=True)]
@@ -183,8 +183,8 @@ def test_unparseable_line(tmp_path):
         load_wheel_profile(p)
 
 
-def test_unparseable_simpack_point(tmp_path, reference_dir):
-    text = (reference_dir / "profiles" / "MBench_S1002_v3.prw").read_text().splitlines()
+def test_unparseable_simpack_point(tmp_path, profiles_dir):
+    text = (profiles_dir / "MBench_S1002_v3.prw").read_text().splitlines()
     text[60] = "6.0E+01  abc"
     (tmp_path / "x.prw").write_text("\n".join(text))
     with pytest.raises(ProfileError, match=r"x\.prw: line 61: .*comment the line out"):
@@ -228,9 +228,9 @@ def test_rail_too_short_for_the_gauge_point(tmp_path):
         load_rail_profile(p)
 
 
-def test_wrong_units(tmp_path, reference_dir):
+def test_wrong_units(tmp_path, profiles_dir):
     # A millimetre SIMPACK file that claims metres (units.len.f = 1): extent 130 "m".
-    text = (reference_dir / "profiles" / "MBench_S1002_v3.prw").read_text()
+    text = (profiles_dir / "MBench_S1002_v3.prw").read_text()
     text = text.replace("units.len.f    = +1.000000000000000e+03", "units.len.f    = 1")
     (tmp_path / "u.prw").write_text(text)
     with pytest.raises(ProfileError, match=r"millimetres read as metres \(units\.len\.f"):
@@ -242,9 +242,9 @@ def test_wrong_units(tmp_path, reference_dir):
         load_wheel_profile(p)
 
 
-def test_wrong_kind_unknown_type_and_missing_file(tmp_path, reference_dir):
+def test_wrong_kind_unknown_type_and_missing_file(tmp_path, profiles_dir):
     with pytest.raises(ProfileError, match="rail profile; it was given as a wheel"):
-        load_wheel_profile(reference_dir / "profiles" / "MBench_UIC60_v3.prr")
+        load_wheel_profile(profiles_dir / "MBench_UIC60_v3.prr")
     (tmp_path / "p.xyz").write_text("1 2\n")
     with pytest.raises(ProfileError, match="unknown profile file type"):
         load_wheel_profile(tmp_path / "p.xyz")

@@ -4,7 +4,7 @@ The models of ``models/`` are loaded through ``wheelrail_mj.mjcf.load_vehicle``;
 same kind of vehicle, written here with their parameters next to the tests that use them so a
 test's expectation (mass, inertia, stiffness) is readable in one place. Values: wheelset mass
 1022 kg, yaw/roll inertia 678 kg m², spin inertia 80 kg m² (DTU Cooperrider wheelset,
-../shared/reference/vehicle_parameters.csv); r0 = 0.46 m; tape circles 1.5 m apart (e = 0.75).
+tests/reference/vehicle_parameters.csv); r0 = 0.46 m; tape circles 1.5 m apart (e = 0.75).
 """
 
 from __future__ import annotations

@@ -14,7 +14,7 @@ combined force (``saturation(F_lin, μN)``, e.g. the cubic Shen–Hedrick–Elki
 ``scipy.integrate.solve_ivp``.
 
 Large-creep limit of the linear critical speed (f11, f22 → ∞):
-``V² = (r0 e / λ) (kψ + e² ky) / (I + m e²)`` (../shared/reference/README.md).
+``V² = (r0 e / λ) (kψ + e² ky) / (I + m e²)`` (tests/reference/README.md).
 """
 
 from __future__ import annotations

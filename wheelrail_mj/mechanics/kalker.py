@@ -5,7 +5,7 @@ Data: Kalker (1990) Table E.3 (``kalker_table.py``), a/b = 0.1 … 10, ν = 0, 0
 Interpolation
 -------------
 * in ν: on 1/c, the quadratic through ν = 0, 0.25, 0.5 (as recommended with the table,
-  ``../shared/reference/README.md``);
+  ``tests/reference/README.md``);
 * in a/b: a not-a-knot cubic spline of log c against log(a/b) through the 19 table rows, so the
   nodes are reproduced exactly and the curve is C² between them.
 

@@ -2,7 +2,7 @@
 
 Source: J.J. Kalker, *Three-dimensional elastic bodies in rolling contact*, Kluwer 1990,
 Table E.3, as embedded in CONTACT (eve70a/CONTACT); copied from
-``../shared/reference/kalker_creep_coefficients.csv``. ``a`` is the semi-axis in the rolling
+``tests/reference/kalker_creep_coefficients.csv``. ``a`` is the semi-axis in the rolling
 direction, ``b`` the lateral one. Rows: a/b; columns: Poisson ratio ν = 0, 0.25, 0.5.
 
 c11, c22, c23 are cross-checked in the reference file. c33 is a single transcription there;

@@ -5,6 +5,7 @@ from __future__ import annotations
 import math
 import re
 from functools import lru_cache
+from pathlib import Path
 
 import numpy as np
 
@@ -141,6 +142,20 @@ def builtin_wheel(name: str) -> WheelProfile | None:
     return None
 
 
+# Measured example profiles shipped with the package (wheelrail_mj/data/profiles/README.md: the
+# Manchester Contact Benchmark files, Apache-2.0): read through the file readers like a user's file.
+DATA_PROFILES = Path(__file__).resolve().parents[1] / "data" / "profiles"
+EXAMPLE_WHEEL_FILES = {"mbench_s1002": "MBench_S1002_v3.prw"}
+EXAMPLE_RAIL_FILES = {"mbench_uic60": "MBench_UIC60_v3.prr", "mbench_uic60_ban": "MBench_UIC60_v3.ban"}
+
+
+def example_file(name: str, kind: str) -> Path | None:
+    """The shipped example file called ``name`` (case-insensitive) for ``kind`` "wheel"/"rail"."""
+    table = EXAMPLE_WHEEL_FILES if kind == "wheel" else EXAMPLE_RAIL_FILES
+    key = name.strip().lower().replace("-", "_")
+    return DATA_PROFILES / table[key] if key in table else None
+
+
 BUILTIN_WHEELS = (
     "S1002",
     "S1002-t31.5",
@@ -149,6 +164,7 @@ BUILTIN_WHEELS = (
     "S1002-t28.5",
     "cone-1:40",
     "cylinder",
+    "MBench_S1002",
 )
-BUILTIN_RAILS = ("UIC60", "60E1")
+BUILTIN_RAILS = ("UIC60", "60E1", "MBench_UIC60", "MBench_UIC60_ban")
 _ = parse_inclination  # re-exported through the package

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from .builtin import BUILTIN_RAILS, BUILTIN_WHEELS, builtin_wheel
+from .builtin import BUILTIN_RAILS, BUILTIN_WHEELS, builtin_wheel, example_file
 from .types import ProfileError, RailProfile, WheelProfile
 from .uic60 import uic60
 
@@ -34,7 +34,8 @@ def load_wheel_profile(
     ----------
     spec : str or Path
         Built-in name (``"S1002"``, ``"S1002-t31.5"``, ``"cone-1:40"``, ``"cylinder"``; see
-        :func:`~wheelrail_mj.profiles.builtin.builtin_wheel`) or a file: ``.csv`` (two columns
+        :func:`~wheelrail_mj.profiles.builtin.builtin_wheel`), the shipped measured example
+        ``"MBench_S1002"`` (wheelrail_mj/data/profiles/) or a file: ``.csv`` (two columns
         ``s, F``), ``.prw`` (SIMPACK), ``.whl`` (MiniProf).
     smoothing : float, optional
         Standard deviation [m] of the measurement noise; if given, a smoothing spline is fitted
@@ -48,7 +49,8 @@ def load_wheel_profile(
             if smoothing is not None:
                 raise ProfileError(f"wheel profile {spec!r} is built in and exact: drop smoothing")
             return prof
-    path = _resolve(spec, base_dir, "wheel", BUILTIN_WHEELS)
+    example = example_file(spec, "wheel") if isinstance(spec, str) else None
+    path = example or _resolve(spec, base_dir, "wheel", BUILTIN_WHEELS)
     from .readers import read_wheel_file
 
     return read_wheel_file(path, smoothing=smoothing)
@@ -57,7 +59,8 @@ def load_wheel_profile(
 def load_rail_profile(
     spec: str | Path, *, smoothing: float | None = None, base_dir: str | Path | None = None
 ) -> RailProfile:
-    """A rail profile from a built-in name (``"UIC60"``, ``"60E1"``) or a file.
+    """A rail profile from a built-in name (``"UIC60"``, ``"60E1"``), a shipped measured example
+    (``"MBench_UIC60"``, ``"MBench_UIC60_ban"``: wheelrail_mj/data/profiles/) or a file.
 
     Files: ``.csv`` (two columns ``y, z``), ``.prr`` (SIMPACK), ``.ban`` (MiniProf). A file whose
     rail is already inclined (the Manchester benchmark rail is inclined 1:40) is rotated back to
@@ -68,7 +71,8 @@ def load_rail_profile(
         if smoothing is not None:
             raise ProfileError(f"rail profile {spec!r} is built in and exact: drop smoothing")
         return uic60()
-    path = _resolve(spec, base_dir, "rail", BUILTIN_RAILS)
+    example = example_file(spec, "rail") if isinstance(spec, str) else None
+    path = example or _resolve(spec, base_dir, "rail", BUILTIN_RAILS)
     from .readers import read_rail_file
 
     return read_rail_file(path, smoothing=smoothing)

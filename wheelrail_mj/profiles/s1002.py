@@ -1,6 +1,6 @@
 """The S1002 wheel profile (EN 13715 / UIC 510-2) from its analytic definition.
 
-Source of the coefficients: ``../shared/reference/s1002_sections.csv`` (the DLR/Netter description
+Source of the coefficients: ``tests/reference/s1002_sections.csv`` (the DLR/Netter description
 of the standard: eight sections A-H, ``s`` and ``F`` in mm, ``s`` from the tape circle positive
 toward the field side, ``F`` up). Copied here as module constants.
 

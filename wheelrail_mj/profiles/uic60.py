@@ -1,6 +1,6 @@
 """The UIC60 (60E1, EN 13674-1) rail head from its arcs, upright.
 
-Source: ``../shared/reference/uic60_60E1_head_arcs.csv`` (EN 13674-1 drawing values): crown R300,
+Source: ``tests/reference/uic60_60E1_head_arcs.csv`` (EN 13674-1 drawing values): crown R300,
 then R80 and the R13 gauge corner, each tangent to the next, symmetric about the head centreline;
 breakpoints at |y| = 10.228, 26.0265 and 36.0 mm (head width 72 mm). The values are copied here.
 
