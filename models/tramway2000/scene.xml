@@ -5,7 +5,13 @@
     carbody (wheelrail:drive mode=forward: the least impulsive change of its forward speed each
     step; lateral motion and yaw stay free). The track is drawn by the renderer from the layout.
   -->
-  <include file="tramway2000.xml"/>
+  <!-- The bogie model assets are declared here, not in an included file (see
+       tramway2000_body.xml); the vehicle is the one of tramway2000.xml. -->
+  <asset>
+    <model name="bas2000" file="../bas2000/bas2000.xml"/>
+    <model name="b4x4" file="../b4x4/b4x4.xml"/>
+  </asset>
+  <include file="tramway2000_body.xml"/>
 
   <asset>
     <texture type="skybox" builtin="gradient" rgb1="0.6 0.75 0.9" rgb2="0.95 0.95 1" width="512" height="512"/>
