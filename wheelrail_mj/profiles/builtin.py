@@ -146,7 +146,10 @@ def builtin_wheel(name: str) -> WheelProfile | None:
 # Manchester Contact Benchmark files, Apache-2.0): read through the file readers like a user's file.
 DATA_PROFILES = Path(__file__).resolve().parents[1] / "data" / "profiles"
 EXAMPLE_WHEEL_FILES = {"mbench_s1002": "MBench_S1002_v3.prw"}
-EXAMPLE_RAIL_FILES = {"mbench_uic60": "MBench_UIC60_v3.prr", "mbench_uic60_ban": "MBench_UIC60_v3.ban"}
+EXAMPLE_RAIL_FILES = {
+    "mbench_uic60": "MBench_UIC60_v3.prr",
+    "mbench_uic60_ban": "MBench_UIC60_v3.ban",
+}
 
 
 def example_file(name: str, kind: str) -> Path | None:

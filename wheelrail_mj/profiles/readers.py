@@ -48,6 +48,7 @@ import numpy as np
 from scipy.interpolate import UnivariateSpline
 from scipy.optimize import brentq, minimize_scalar
 
+from .quality import check_points
 from .spline import fit_uniform_spline, hermite_uniform_spline
 from .types import ProfileError, RailProfile, WheelProfile
 
@@ -66,6 +67,17 @@ GAUGE_DEPTH = 0.014  # [m] depth of the gauge point below the top of rail
 STANDARD_INCLINATIONS = (math.atan(1 / 40), math.atan(1 / 30), math.atan(1 / 20))
 INCLINATION_SNAP_TOL = 2e-3  # [rad]
 MAX_INCLINATION = 0.1  # [rad] search range of the estimate
+# SIMPACK units.len.f: user length units per metre. A factor that is none of these is a typo.
+SIMPACK_UNIT_FACTORS = {"m": 1.0, "dm": 10.0, "cm": 100.0, "mm": 1000.0, "um": 1e6,
+                        "in": 1.0 / 0.0254, "ft": 1.0 / 0.3048}
+UNIT_FACTOR_RTOL = 1e-6  # the factors are written to at least 7 digits
+# Smallest lateral extent of a profile that has what the pipeline needs: a wheel's flange and
+# tread (the flange alone is ~40 mm wide in S1002: back face -70 mm to the flange root -26 mm),
+# a rail head down both faces (60E1 head: 72 mm). Narrower data are a unit factor off.
+MIN_WHEEL_EXTENT = 0.040  # [m]
+MIN_RAIL_EXTENT = 0.030  # [m]
+# A point cut off under the kept profile may lie this much above it (measurement noise ~0.01 mm).
+OCCLUDED_TOL = 0.01 * MM  # [m]
 
 
 @dataclass(frozen=True)
@@ -102,7 +114,7 @@ def _numbers(text: str) -> list[float] | None:
 
 def parse_csv(path: Path) -> RawPoints:
     """Two columns ``lateral, vertical``; header allowed; unit from the header or the extent."""
-    text = path.read_text(errors="replace").splitlines()
+    text = path.read_text(encoding="utf-8-sig", errors="replace").splitlines()
     xs, zs, ln = [], [], []
     unit = None
     header_seen = False
@@ -155,10 +167,11 @@ def _unit_in(header: str) -> str | None:
 
 def parse_simpack(path: Path) -> tuple[RawPoints, dict[str, str]]:
     """SIMPACK ``.prw``/``.prr``: header keys and points, in metres, mirror flags applied."""
-    lines = path.read_text(errors="replace").splitlines()
+    lines = path.read_text(encoding="utf-8-sig", errors="replace").splitlines()
     keys: dict[str, str] = {}
     xs, zs, ln = [], [], []
     in_points = False
+    in_header = False
     for i, line in enumerate(lines, start=1):
         body = line.split("!", 1)[0].strip()
         if not body:
@@ -169,6 +182,10 @@ def parse_simpack(path: Path) -> tuple[RawPoints, dict[str, str]]:
             continue
         if low == "point.end":
             in_points = False
+            continue
+        if low in ("header.begin", "header.end"):
+            in_header = low == "header.begin"
+            keys["header"] = "present"
             continue
         if in_points:
             nums = _numbers(body)
@@ -183,16 +200,25 @@ def parse_simpack(path: Path) -> tuple[RawPoints, dict[str, str]]:
             ln.append(i)
         elif "=" in body:
             k, v = body.split("=", 1)
-            # First occurrence wins: 'type' is the header's (0 rail, 1 wheel), not spline.type.
-            keys.setdefault(k.strip().lower(), v.strip().strip("'"))
+            # Keys of the header block are kept as 'header.<key>': its 'type' (0 rail, 1 wheel)
+            # is the profile kind, the spline block's 'type' is the original data file's type.
+            k = ("header." if in_header else "") + k.strip().lower()
+            keys.setdefault(k, v.strip().strip("'"))
     if not xs:
         raise _err(path, "no points between 'point.begin' and 'point.end'")
     try:
         factor = float(keys.get("units.len.f", "1"))
     except ValueError:
         raise _err(path, f"units.len.f = {keys['units.len.f']!r} is not a number") from None
-    if not factor > 0:
+    if not (math.isfinite(factor) and factor > 0):
         raise _err(path, f"units.len.f = {factor!r} must be positive (1000 for millimetres)")
+    if not any(abs(factor / f - 1.0) < UNIT_FACTOR_RTOL for f in SIMPACK_UNIT_FACTORS.values()):
+        known = ", ".join(f"{v:g} ({k})" for k, v in SIMPACK_UNIT_FACTORS.items())
+        raise _err(
+            path,
+            f"units.len.f = {factor:g} is not a length unit: it is the number of user length "
+            f"units per metre, one of {known}; set the factor of the unit the points are in",
+        )
     x = np.array(xs) / factor
     z = np.array(zs) / factor
     if keys.get("mirror.y", "0").strip() == "1":
@@ -209,7 +235,7 @@ def parse_simpack(path: Path) -> tuple[RawPoints, dict[str, str]]:
 
 def parse_miniprof(path: Path) -> tuple[RawPoints, dict[str, str]]:
     """MiniProf ``.whl``/``.ban``: ``key=value`` header, then ``X Y`` [mm] after ``ColumnDef``."""
-    lines = path.read_text(errors="replace").splitlines()
+    lines = path.read_text(encoding="utf-8-sig", errors="replace").splitlines()
     keys: dict[str, str] = {}
     xs, zs, ln = [], [], []
     in_points = False
@@ -291,6 +317,16 @@ def _check_finite_and_units(p: RawPoints) -> None:
         )
 
 
+def _check_min_extent(p: RawPoints, minimum: float, what: str) -> None:
+    ext = float(p.x.max() - p.x.min())
+    if ext < minimum:
+        raise _err(
+            p.path,
+            f"lateral extent {ext / MM:.4g} mm is under the {minimum / MM:g} mm of a {what}: "
+            f"the unit looks wrong ({p.unit_flag}); set the unit the points are in",
+        )
+
+
 def _function_part(x: np.ndarray, z: np.ndarray, lines: np.ndarray, path: Path) -> np.ndarray:
     """Indices of the part of the polyline that is a function of x (rule 4 of the module).
 
@@ -314,7 +350,45 @@ def _function_part(x: np.ndarray, z: np.ndarray, lines: np.ndarray, path: Path) 
                 i0 = k + 1
                 break
             raise _err(path, _reversal_msg(k, x, z, lines))
+    _check_dropped(x, z, lines, path, i0, i1)
     return np.arange(i0, i1 + 1)
+
+
+def _check_dropped(
+    x: np.ndarray, z: np.ndarray, lines: np.ndarray, path: Path, i0: int, i1: int
+) -> None:
+    """The points cut off beyond a steep reversal must be a face, not the rest of the profile.
+
+    A back face (or a rail's gauge face) that turns vertical or overhangs is cut where the
+    lateral coordinate stops increasing; what lies beyond is the face going on down (within a
+    cone of STEEP_ANGLE about the vertical through the cut point) or the underside of the head
+    (within the kept lateral range and below the kept profile: no wheel or rail can touch it).
+    Anything else is a step inside the profile (two points with the same lateral coordinate
+    on a tread): cutting there would drop the profile beyond without a word, so it is an error.
+    """
+    kept_x, kept_z = x[i0 : i1 + 1], z[i0 : i1 + 1]
+    cone = 1.0 / math.tan(STEEP_ANGLE)
+    for cut, dropped, seg in ((i1, range(i1 + 1, x.size), i1), (i0, range(i0 - 1, -1, -1), i0 - 1)):
+        for j in dropped:
+            if kept_x[0] <= x[j] <= kept_x[-1]:
+                ok = z[j] <= np.interp(x[j], kept_x, kept_z) + OCCLUDED_TOL
+            else:
+                ok = abs(x[j] - x[cut]) <= cone * abs(z[j] - z[cut])
+            if not ok:
+                raise _err(path, _step_msg(seg, j, x, z, lines))
+
+
+def _step_msg(k: int, j: int, x, z, lines) -> str:
+    order = np.sort(lines)
+    idx = [int(np.searchsorted(order, lines[m])) for m in (k, k + 1)]
+    what = "a vertical step" if x[k + 1] == x[k] else "an overhang (the lateral coordinate returns)"
+    return (
+        f"{what} at lateral coordinate {x[k] / MM:.4g} mm (points {idx[0]} and {idx[1]}, lines "
+        f"{int(lines[k])}, {int(lines[k + 1])}): height {z[k] / MM:.6g} mm then "
+        f"{z[k + 1] / MM:.6g} mm, and the profile goes on beyond it (point on line "
+        f"{int(lines[j])} at {x[j] / MM:.4g} mm), which a profile that must be a function of the "
+        "lateral coordinate would lose; repair the step (delete the stray points, or re-measure)"
+    )
 
 
 def _reversal_msg(k: int, x, z, lines) -> str:
@@ -354,6 +428,7 @@ def wheel_from_points(
 ) -> WheelProfile:
     """The wheel-profile pipeline (rules 2-6 of the module) on points ``(s, F)`` in metres."""
     _check_finite_and_units(p)
+    _check_min_extent(p, MIN_WHEEL_EXTENT, "wheel profile (flange and tread)")
     notes = []
     x, z = p.x.copy(), p.z.copy()
     med = float(np.median(z))
@@ -389,6 +464,7 @@ def wheel_from_points(
             f"{MIN_FLANGE_HEIGHT / MM:g} mm): not a flanged wheel profile, or the tape circle "
             "(s = 0) is misplaced",
         )
+    findings = _quality(x, z, ln, p, "s")
     sp = _spline(x, z, smoothing, p.path)
     tip_s = _spline_max(sp, float(x[max(k_tip - 1, 0)]), float(x[min(k_tip + 1, x.size - 1)]))
     src = str(p.path) + (f" ({'; '.join(notes)})" if notes else "") + source_extra
@@ -398,7 +474,19 @@ def wheel_from_points(
         spline=sp,
         flange_back_s=back_s,
         flange_tip_s=tip_s,
+        findings=findings,
     )
+
+
+def _quality(x: np.ndarray, z: np.ndarray, ln: np.ndarray, p: RawPoints, coord: str):
+    """The quality findings of the final points (warnings); errors raised together."""
+    findings = check_points(x, z, ln, np.sort(p.lines), p.path, coord)
+    errors = [f.message for f in findings if f.severity == "error"]
+    if errors:
+        more = f" ({len(errors) - 1} more such point(s): " + "; ".join(errors[1:4]) + ")" \
+            if len(errors) > 1 else ""
+        raise ProfileError(errors[0] + more)
+    return tuple(findings)
 
 
 def _spline_max(sp, a: float, b: float) -> float:
@@ -500,6 +588,7 @@ def rail_from_points(
 ) -> RailProfile:
     """The rail-profile pipeline (rules 2-6 of the module) on points ``(y, z)`` in metres."""
     _check_finite_and_units(p)
+    _check_min_extent(p, MIN_RAIL_EXTENT, "rail head")
     notes = []
     x, z, ln = _orient(p)
     n = x.size
@@ -537,6 +626,7 @@ def rail_from_points(
         )
     x = x - 0.5 * (cr[0] + cr[1])
     z = z - z.max()
+    findings = _quality(x, z, ln, p, "y")
     sp = _spline(x, z, smoothing, p.path)
     # The grid top may miss the true top by O(h^2 z''): put the spline's own maximum at z = 0.
     yy = np.linspace(sp.lo, sp.hi, 20 * sp.coeffs.shape[0] + 1)
@@ -545,7 +635,8 @@ def rail_from_points(
     c[:, 0] -= top
     sp = type(sp)(lo=sp.lo, h=sp.h, coeffs=c)
     src = str(p.path) + (f" ({'; '.join(notes)})" if notes else "")
-    return RailProfile(name=name or p.path.stem, source=src, spline=sp, inclination_removed=removed)
+    return RailProfile(name=name or p.path.stem, source=src, spline=sp, inclination_removed=removed,
+                       findings=findings)
 
 
 # --------------------------------------------------------------------------------------------
@@ -558,9 +649,19 @@ def _read_points(path: Path, kind: str) -> RawPoints:
         return parse_csv(path)
     if suf in (".prw", ".prr"):
         raw, keys = parse_simpack(path)
-        t = keys.get("type", "").strip()
+        t = keys.get("header.type", "").strip()
         want = "1" if kind == "wheel" else "0"
-        if t in ("0", "1") and t != want:
+        if "header" not in keys:
+            # No header block: the suffix is all there is to say what the profile is.
+            other = "wheel" if suf == ".prw" else "rail"
+            if other != kind:
+                raise _err(
+                    path,
+                    f"the file has no header block (header.begin ... header.end with 'type = "
+                    f"0' rail or '1' wheel) and its suffix {suf} is that of a {other} profile; "
+                    f"it was given as a {kind} profile: give a {kind} profile file",
+                )
+        elif t in ("0", "1") and t != want:
             other = "wheel" if t == "1" else "rail"
             raise _err(
                 path,

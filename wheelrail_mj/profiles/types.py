@@ -15,6 +15,7 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.optimize import brentq
 
+from .quality import ProfileFinding
 from .spline import UniformSpline
 
 # Flange thickness is measured this far above the tape circle (EN 15313, UIC 510-2).
@@ -42,6 +43,9 @@ class WheelProfile:
     flange_tip_s : float
         ``s`` [m] of the flange tip (S1002: -0.055); flange height = ``F(flange_tip_s)``. NaN for a
         profile without flange.
+    findings : tuple of ProfileFinding
+        Quality warnings (spikes, kinks) of a profile read from a file
+        (:mod:`~wheelrail_mj.profiles.quality`); empty for built-ins and clean files.
     """
 
     name: str
@@ -49,6 +53,7 @@ class WheelProfile:
     spline: UniformSpline
     flange_back_s: float
     flange_tip_s: float
+    findings: tuple[ProfileFinding, ...] = ()
 
     def eval(self, s: np.ndarray | float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """``F, F', F''`` at ``s`` [m] (any shape); clamped to the spline domain."""
@@ -104,12 +109,15 @@ class RailProfile:
     inclination_removed : float
         Inclination [rad] that was found in the source data (a rail file measured or drawn
         already inclined) and rotated out so the stored profile is upright. 0 for built-ins.
+    findings : tuple of ProfileFinding
+        As for :class:`WheelProfile`.
     """
 
     name: str
     source: str
     spline: UniformSpline
     inclination_removed: float = 0.0
+    findings: tuple[ProfileFinding, ...] = ()
 
     def eval(self, y: np.ndarray | float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """``z, z', z''`` at ``y`` [m] (any shape); clamped to the spline domain."""
