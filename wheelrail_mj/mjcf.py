@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import math
 import shlex
+import warnings
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -21,6 +22,8 @@ import numpy as np
 from wheelrail_mj.geometry import ContactSurfaces, contact_surfaces, solve_contact
 from wheelrail_mj.profiles import (
     ProfileError,
+    ProfileFinding,
+    ProfileQualityWarning,
     UniformSpline,
     WheelProfile,
     load_wheel_profile,
@@ -143,6 +146,9 @@ class Vehicle:
     home_key : int             keyframe id of ``home``, −1 if none (initial pose = qpos0)
     surfaces : ContactSurfaces wheel/rail pairs for :func:`wheelrail_mj.geometry.solve_contact`
     initial_gap : (n,) [m]     gaps at the initial pose
+    profile_findings : tuple   quality warnings (spikes, kinks) of the wheel and rail profiles
+                               read from files (wheelrail_mj.profiles.quality), each once;
+                               ``[f.as_dict() for f in ...]`` is what summary.json records
 
     Convenience arrays (n wheels): site_ids, body_ids, carrier_ids, hinge_dofs (int);
     side_sign (+1 left / −1 right), r0, mu, E, nu (float); wheel_splines; names.
@@ -156,6 +162,7 @@ class Vehicle:
     home_key: int = -1
     surfaces: ContactSurfaces | None = None
     initial_gap: np.ndarray | None = None
+    profile_findings: tuple[ProfileFinding, ...] = ()
     site_ids: np.ndarray = field(init=False, repr=False)
     body_ids: np.ndarray = field(init=False, repr=False)
     carrier_ids: np.ndarray = field(init=False, repr=False)
@@ -306,7 +313,9 @@ def load_vehicle(
         track_kv[k] = str(v)
     if layout is not None:
         track_kv["layout"] = layout
-    track = _build_track(path, track_kv)
+    with warnings.catch_warnings(record=True) as caught_track:
+        warnings.simplefilter("always", ProfileQualityWarning)
+        track = _build_track(path, track_kv)
 
     # -- initial pose of the model as written ---------------------------------------------------
     home0 = mujoco.mj_name2id(model0, mujoco.mjtObj.mjOBJ_KEY, HOME_KEY)
@@ -332,7 +341,10 @@ def load_vehicle(
     data = mujoco.MjData(model)
     _reset(model, data, home)
 
-    wheels = tuple(_wheel(path, model, data, n, d) for n, d in wheel_texts)
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always", ProfileQualityWarning)
+        wheels = tuple(_wheel(path, model, data, n, d) for n, d in wheel_texts)
+    _check_shared_sites(path, wheels)
     names = [w.name for w in wheels]
     drive = _drive(path, model, data, drive_kv, track) if drive_kv is not None else None
 
@@ -342,11 +354,40 @@ def load_vehicle(
         [track.left.surface if w.side == "left" else track.right.surface for w in wheels],
         [w.side for w in wheels],
     )
+    findings = _profile_findings(caught_track + caught)
     vehicle = Vehicle(path=path, model=model, wheels=wheels, track=track, drive=drive,
-                      home_key=home, surfaces=surfaces)
+                      home_key=home, surfaces=surfaces, profile_findings=findings)
     gap = _check_gaps(path, vehicle, data, names)
     object.__setattr__(vehicle, "initial_gap", gap)
     return vehicle
+
+
+def _check_shared_sites(path: Path, wheels: tuple[WheelSpec, ...]) -> None:
+    """Two wheel annotations on one site would put two contacts on one wheel: an error."""
+    by_site: dict[str, str] = {}
+    for w in wheels:
+        if w.site in by_site:
+            raise _err(
+                path, f"text 'wheelrail:wheel:{w.name}'",
+                f"site '{w.site}' is already the site of text 'wheelrail:wheel:{by_site[w.site]}'"
+                ": two wheel annotations on one site",
+                "give each wheel its own frozen-wheel site (one annotation per wheel)",
+            )
+        by_site[w.site] = w.name
+
+
+def _profile_findings(caught: list[warnings.WarningMessage]) -> tuple[ProfileFinding, ...]:
+    """The quality findings of the profiles read while loading, each once; re-issued once."""
+    out: dict[tuple, ProfileFinding] = {}
+    for w in caught:
+        f = getattr(w.message, "finding", None)
+        if isinstance(w.message, ProfileQualityWarning) and f is not None:
+            out.setdefault((f.path, f.index, f.kind), f)
+        else:
+            warnings.warn_explicit(w.message, w.category, w.filename, w.lineno)
+    for f in out.values():
+        warnings.warn(ProfileQualityWarning(f.message, f), stacklevel=3)
+    return tuple(out.values())
 
 
 def _reset(model: mujoco.MjModel, data: mujoco.MjData, key: int) -> None:

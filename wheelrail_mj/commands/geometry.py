@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import argparse
 import math
+import warnings
 from pathlib import Path
 
 import numpy as np
@@ -69,14 +70,24 @@ def _check(args: argparse.Namespace) -> None:
 
 
 def _load(args: argparse.Namespace):
-    from wheelrail_mj.profiles import load_rail_profile, load_wheel_profile
+    """The two profiles; their quality findings are printed by :func:`run`, not warned."""
+    from wheelrail_mj.profiles import ProfileQualityWarning, load_rail_profile, load_wheel_profile
 
     def smooth_for(spec: str):
         return args.smooth if Path(str(spec)).is_file() else None
 
-    wheel = load_wheel_profile(args.wheel, smoothing=smooth_for(args.wheel))
-    rail = load_rail_profile(args.rail, smoothing=smooth_for(args.rail))
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", ProfileQualityWarning)
+        wheel = load_wheel_profile(args.wheel, smoothing=smooth_for(args.wheel))
+        rail = load_rail_profile(args.rail, smoothing=smooth_for(args.rail))
     return wheel, rail
+
+
+def _print_findings(wheel, rail) -> None:
+    """One line per quality finding (spike, kink) of a profile read from a file."""
+    for prof in (wheel, rail):
+        for f in prof.findings:
+            print(f"wheelrail geometry: profile {f.severity}: {f.message}")
 
 
 def run(args: argparse.Namespace) -> int:
@@ -86,6 +97,7 @@ def run(args: argparse.Namespace) -> int:
 
     _check(args)
     wheel, rail = _load(args)
+    _print_findings(wheel, rail)
     setup = wheelset_setup(wheel, rail, inclination=args.inclination, gauge=args.gauge,
                            flange_back=args.flange_back, r0=args.r0)
     n = int(round(args.y_max / args.y_step))

@@ -15,6 +15,7 @@ from __future__ import annotations
 from .builtin import BUILTIN_RAILS, BUILTIN_WHEELS, cone, cylinder_with_flange
 from .loaders import load_rail_profile, load_wheel_profile
 from .placement import place_rail, place_wheel
+from .quality import ProfileFinding, ProfileQualityWarning
 from .s1002 import s1002
 from .spline import SplineBank, UniformSpline, fit_uniform_spline, spline_from_function
 from .types import PlacedRail, ProfileError, RailProfile, WheelProfile, parse_inclination
@@ -25,6 +26,8 @@ __all__ = [
     "BUILTIN_WHEELS",
     "PlacedRail",
     "ProfileError",
+    "ProfileFinding",
+    "ProfileQualityWarning",
     "RailProfile",
     "SplineBank",
     "UniformSpline",

@@ -10,6 +10,7 @@ from .uic60 import uic60
 
 WHEEL_SUFFIXES = (".csv", ".prw", ".whl", ".txt")
 RAIL_SUFFIXES = (".csv", ".prr", ".ban", ".txt")
+ANALYTIC_RAILS = ("UIC60", "60E1")  # the built-in rails that are uic60(), not a shipped file
 
 
 def _resolve(spec: str | Path, base_dir: str | Path | None, kind: str, builtins) -> Path:
@@ -67,7 +68,7 @@ def load_rail_profile(
     upright and the angle recorded in ``RailProfile.inclination_removed``, so that
     :func:`~wheelrail_mj.profiles.place_rail` applies the track's inclination once.
     """
-    if isinstance(spec, str) and spec.strip().upper() in {b.upper() for b in BUILTIN_RAILS}:
+    if isinstance(spec, str) and spec.strip().upper() in ANALYTIC_RAILS:
         if smoothing is not None:
             raise ProfileError(f"rail profile {spec!r} is built in and exact: drop smoothing")
         return uic60()

@@ -8,12 +8,13 @@ there. What this module finds:
 
 * **Spike**: one point off the curve its neighbours describe. The signed distance ``r_k`` of
   point ``k`` from the chord of its neighbours ``k-1, k+1`` is, for a point displaced by ``e``
-  from a smooth curve, ``r_k = e + c`` and ``r_{k±1} = -e/2 + c`` (``c ≈ κ h² / 2``, the sagitta of
-  the curve's own curvature, the same at the three points), so
-  ``e = (2/3) (r_k - (r_{k-1} + r_{k+1}) / 2)``. A spike is a point whose ``|e|`` exceeds
-  :data:`SPIKE_WARN` *and* whose two neighbours lean the other way (``r_{k±1}`` of the opposite
-  sign and at least a quarter of ``|r_k|``); a kink (``r_k`` large, its neighbours near 0) is not
-  taken for a spike.
+  (perpendicular to the curve) from a smooth curve, ``r_k = e + c`` with ``c ≈ κ h² / 2`` the
+  sagitta of the curve's own curvature; ``r_{k±2}`` (chords ``k±1, k±3``) do not involve point
+  ``k`` and carry the same sagitta, so ``e = r_k - (r_{k-2} + r_{k+2}) / 2``, exactly for any
+  ``e`` on a curve of constant curvature. The neighbours ``k±1`` lean the other way
+  (``r_{k±1} ≈ -e/2``: the displaced point is one end of their chords). A spike is a point
+  whose ``|e|`` exceeds :data:`SPIKE_WARN` *and* whose two neighbours lean back by at least a
+  quarter of ``|r_k|``; a kink (``r_k`` large, its neighbours near 0) is not taken for a spike.
 * **Kink**: a corner. At each point the direction of the chord from the point ``KINK_BASE``
   back along the polyline to the point, and of the chord from it to the point ``KINK_BASE``
   further on, differ by ``Δθ ≈ κ KINK_BASE`` on a smooth curve; a corner gives ``Δθ`` of the
@@ -26,9 +27,9 @@ Thresholds (what a measured profile's noise is vs what a real defect is):
 * The noise of a contact profilometer of the MiniProf kind is of order 0.01 mm (standard
   deviation; the value the smoothing test of tests/test_profiles_readers.py assumes for "a good
   profilometer"). On such noise the spike estimate ``e`` has a standard deviation of
-  ``(2/3) sqrt(4.375) σ = 1.39 σ`` (coefficients 1.5, -1, -1, 0.25, 0.25 of five independent
-  points), 0.014 mm. :data:`SPIKE_WARN` = 0.05 mm is 3.6 of those and 5 σ of the noise: a
-  warning. :data:`SPIKE_ERROR` = 0.1 mm is 7 standard deviations (no noise reaches it) and 10 %
+  ``sqrt(1.75) σ = 1.32 σ`` (coefficients 1, -1/4, -1/4, -1/2, -1/2, 1/4, 1/4 of seven
+  independent points), 0.013 mm. :data:`SPIKE_WARN` = 0.05 mm is 3.8 of those and 5 σ of the
+  noise: a warning. :data:`SPIKE_ERROR` = 0.1 mm is 7.6 standard deviations and 10 %
   of the rolling-radius difference a wheelset of conicity 0.18 makes at 3 mm (2 × 0.18 × 3 mm
   ≈ 1.1 mm), the amplitude of EN 15302's tan γe(3 mm): a defect that corrupts the conicity, an
   error. The analytic S1002 / 60E1 files shipped with the package (MBench) give ``|e|`` ≤
@@ -116,16 +117,17 @@ def _chord_residuals(x: np.ndarray, z: np.ndarray) -> np.ndarray:
 
 
 def find_spikes(x: np.ndarray, z: np.ndarray) -> list[tuple[int, float]]:
-    """``(k, e)`` for every spike: point ``k`` (2 .. n-3) displaced by ``e`` [m]."""
-    if x.size < 5:
+    """``(k, e)`` for every spike: point ``k`` (3 .. n-4) displaced by ``e`` [m]."""
+    if x.size < 7:
         return []
     r = _chord_residuals(x, z)  # r[j] belongs to point j + 1
-    rk, rl, rr = r[1:-1], r[:-2], r[2:]  # points 2 .. n-3 and their neighbours
-    e = (2.0 / 3.0) * (rk - 0.5 * (rl + rr))
+    rk = r[2:-2]  # points 3 .. n-4
+    e = rk - 0.5 * (r[:-4] + r[4:])
+    rl, rr = r[1:-3], r[3:-1]
     lean = SPIKE_NEIGHBOUR_RATIO * np.abs(rk)
     back = (np.sign(rl) == -np.sign(rk)) & (np.sign(rr) == -np.sign(rk))
     hit = (np.abs(e) > SPIKE_WARN) & back & (np.abs(rl) >= lean) & (np.abs(rr) >= lean)
-    return [(int(j) + 2, float(e[j])) for j in np.flatnonzero(hit)]
+    return [(int(j) + 3, float(e[j])) for j in np.flatnonzero(hit)]
 
 
 def find_kinks(x: np.ndarray, z: np.ndarray) -> list[tuple[int, float]]:
