@@ -290,8 +290,8 @@ def _check_finite_and_units(p: RawPoints) -> None:
         k = int(bad[0])
         raise _err(
             p.path,
-            f"point {k} (line {int(p.lines[k])}) is ({p.x[k]!r}, {p.z[k]!r}): NaN or infinite "
-            f"coordinates ({bad.size} such point(s)); remove or repair them",
+            f"point {k} (line {int(p.lines[k])}) is ({float(p.x[k])!r}, {float(p.z[k])!r}): NaN or "
+            f"infinite coordinates ({bad.size} such point(s)); remove or repair them",
         )
     ext = float(p.x.max() - p.x.min())
     if ext > MAX_EXTENT_M:
@@ -305,6 +305,15 @@ def _check_finite_and_units(p: RawPoints) -> None:
             p.path,
             f"lateral extent {ext:g} m is under 1 mm: the file looks like metres read as "
             f"millimetres ({p.unit_flag}); set the unit to metres",
+        )
+    dev = np.abs(p.z - np.median(p.z))
+    if float(dev.max()) > MAX_EXTENT_M:
+        k = int(np.argmax(dev))
+        raise _err(
+            p.path,
+            f"point {k} (line {int(p.lines[k])}) at ({float(p.x[k]):.6g}, {float(p.z[k]):.6g}) m "
+            f"is {dev[k]:.4g} m from the profile's median height, more than {MAX_EXTENT_M:g} m: a "
+            f"broken number or a unit mix-up ({p.unit_flag}); repair the point",
         )
     same = np.flatnonzero((np.diff(p.x) == 0) & (np.diff(p.z) == 0))
     if same.size:
@@ -323,7 +332,8 @@ def _check_min_extent(p: RawPoints, minimum: float, what: str) -> None:
         raise _err(
             p.path,
             f"lateral extent {ext / MM:.4g} mm is under the {minimum / MM:g} mm of a {what}: "
-            f"the unit looks wrong ({p.unit_flag}); set the unit the points are in",
+            f"the file holds only part of the profile, or its unit is wrong ({p.unit_flag}); "
+            "give the whole profile, in the unit the file states",
         )
 
 
@@ -409,7 +419,10 @@ def _spline(x: np.ndarray, z: np.ndarray, smoothing: float | None, path: Path):
         n = max(int(math.ceil((x[-1] - x[0]) / FILE_GRID_STEP)), 8)
         xs = np.linspace(x[0], x[-1], n + 1)
         return hermite_uniform_spline(x[0], (x[-1] - x[0]) / n, us(xs), us(xs, 1), us(xs, 2))
-    return fit_uniform_spline(x, z, h=FILE_GRID_STEP)
+    try:
+        return fit_uniform_spline(x, z, h=FILE_GRID_STEP)
+    except ValueError as e:  # the checks before should leave nothing: name the file regardless
+        raise _err(path, f"the points do not make a spline ({e}); check the points") from None
 
 
 def _orient(p: RawPoints) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
