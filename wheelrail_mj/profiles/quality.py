@@ -3,7 +3,7 @@
 Every profile read from a file (:mod:`~wheelrail_mj.profiles.readers`) goes through
 :func:`check_points` on its final points (package conventions, metres, the part kept as a
 function of the lateral coordinate). Vertical steps are found earlier, where the readers cut the
-profile to its function part (``readers._function_part``): a step inside the profile is an error
+profile to its function part (rule 4 of :mod:`.readers`): a step inside the profile is an error
 there. What this module finds:
 
 * **Spike**: one point off the curve its neighbours describe. The signed distance ``r_k`` of

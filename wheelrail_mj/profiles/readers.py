@@ -4,34 +4,45 @@ Every reader turns the file into points in the field-side-positive conventions o
 docs/conventions.md (wheel ``(s, F)``, rail ``(y, z)`` with ``z`` up), in metres, and then one
 common pipeline checks them and fits the spline. The rules, in order:
 
-1. **Parse.** A line that is neither header, comment nor a pair of numbers is an error naming the
-   line. SIMPACK: points between ``point.begin`` and ``point.end`` (``!`` starts a comment), unit
-   factor ``units.len.f`` (user length per metre: 1000 = mm), ``mirror.y``/``mirror.z`` applied
-   (value negated), ``inversion`` ignored (the order is normalised below). MiniProf: ``key=value``
-   header, points after ``ColumnDef=X,Y``, millimetres; a leading ``"`` (a point inside the same
-   segment) is dropped. CSV: comma, semicolon, tab or blank separated; a header line is allowed;
-   the unit is taken from the header (``mm`` or ``m``, e.g. ``s_mm,F_mm``) or, without one, from
-   the extent (more than 1: millimetres).
+1. **Parse** (:mod:`~wheelrail_mj.profiles.parsers`). A line that is neither header, comment
+   nor a pair of numbers is an error naming the line; a UTF-8 byte-order mark is dropped.
+   SIMPACK: points between ``point.begin`` and ``point.end`` (``!`` starts a comment), unit
+   factor ``units.len.f`` (user length per metre: 1000 = mm; a factor that is no length unit is
+   an error), ``mirror.y``/``mirror.z`` applied (value negated), ``inversion`` ignored (the order
+   is normalised below); the profile kind is the ``type`` of the ``header`` block (0 rail, 1
+   wheel), or the suffix (``.prw`` wheel, ``.prr`` rail) in a file without a header block.
+   MiniProf: ``key=value`` header, points after ``ColumnDef=X,Y``, millimetres; a leading ``"``
+   (a point inside the same segment) is dropped. CSV: comma, semicolon, tab or blank separated;
+   a header line is allowed; the unit is taken from the header (``mm`` or ``m``, e.g.
+   ``s_mm,F_mm``) or, without one, from the extent (more than 1: millimetres).
 2. **Orientation.** Format conventions: SIMPACK wheel ``(y, z)`` = ``(s, F)`` after its mirror
    flags; SIMPACK rail ``y`` toward the field side, ``z`` down; MiniProf rail ``X`` toward the
    gauge side, ``Y`` down; MiniProf wheel ``X`` toward the field side, ``Y`` down; CSV as the
    package convention. Then the shape decides, and a flip is recorded in ``source``: a wheel's
    flange (the extreme of ``F`` farthest from the median) must be a maximum and lie at ``s < 0``;
    a rail's head must be a maximum (its middle above its ends).
-3. **Checks.** NaN or inf: error naming the point. Two consecutive identical points: error naming
-   both. Units: a lateral extent over 1 m (a millimetre file read as metres) or under 1 mm (a
-   metre file read as millimetres) is an error naming the unit flag.
+3. **Checks.** NaN or inf: error naming the point; so is a point more than 1 m from the median
+   height (a broken number). Two consecutive identical points: error naming both. Units: a
+   lateral extent over 1 m (a millimetre file read as metres) or under 1 mm (a metre file read
+   as millimetres) is an error naming the unit flag; so is one under the 40 mm of a wheel's
+   flange and tread or the 30 mm of a rail head (or the file holds only part of a profile).
 4. **Function part.** The lateral coordinate must increase along the profile where the profile is
    not steep. From the flattest point outward, the first point where the lateral coordinate stops
    increasing ends the profile on that side *if* the profile is steeper than 60 deg there (a
-   vertical or overhanging flange back face or rail flank): the rest of that side is dropped.
-   Elsewhere (tread, rail top) a reversal is an error naming the point.
+   vertical or overhanging flange back face or rail flank) and what lies beyond is that face
+   going on down (within 30 deg of the vertical) or under the kept profile: the rest of that
+   side is dropped. A vertical step with the profile going on beyond it is an error naming the
+   two points (cutting there would lose the tread beyond); elsewhere (tread, rail top) a
+   reversal is an error naming the point.
 5. **Reference.** Wheel: ``F`` is shifted so ``F(0) = 0`` at the tape circle; if the data do not
    contain ``s = 0`` (origin elsewhere), the tape circle is put 70 mm from the flange back face
    (EN 13715). Rail: an inclined rail (the Manchester benchmark rail is drawn inclined 1:40) is
    rotated upright (see :func:`estimate_inclination`); ``z`` is shifted so the top is at 0 and
    ``y`` so that the head centre (midway between the two sides 14 mm below the top) is at 0.
-6. **Spline.** Interpolating (cubic through the points, resampled on the uniform grid) or, with
+6. **Quality** (:mod:`~wheelrail_mj.profiles.quality`): spikes over 0.1 mm are errors; spikes
+   over 0.05 mm and kinks (over 11.5 deg within 1 mm) are :class:`ProfileQualityWarning` s,
+   kept on the profile as ``findings``.
+7. **Spline.** Interpolating (cubic through the points, resampled on the uniform grid) or, with
    ``smoothing = σ`` [m], a quintic smoothing spline ``scipy.interpolate.UnivariateSpline`` with
    the smoothing condition ``Σ (y_i - f(x_i))² <= n σ²`` (the choice its documentation gives for
    noise of standard deviation σ).
@@ -40,14 +51,14 @@ common pipeline checks them and fits the spline. The rules, in order:
 from __future__ import annotations
 
 import math
-import re
-from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 from scipy.interpolate import UnivariateSpline
 from scipy.optimize import brentq, minimize_scalar
 
+from .parsers import RawPoints, parse_csv, parse_miniprof, parse_simpack
+from .parsers import file_error as _err
 from .quality import check_points
 from .spline import fit_uniform_spline, hermite_uniform_spline
 from .types import ProfileError, RailProfile, WheelProfile
@@ -67,10 +78,6 @@ GAUGE_DEPTH = 0.014  # [m] depth of the gauge point below the top of rail
 STANDARD_INCLINATIONS = (math.atan(1 / 40), math.atan(1 / 30), math.atan(1 / 20))
 INCLINATION_SNAP_TOL = 2e-3  # [rad]
 MAX_INCLINATION = 0.1  # [rad] search range of the estimate
-# SIMPACK units.len.f: user length units per metre. A factor that is none of these is a typo.
-SIMPACK_UNIT_FACTORS = {"m": 1.0, "dm": 10.0, "cm": 100.0, "mm": 1000.0, "um": 1e6,
-                        "in": 1.0 / 0.0254, "ft": 1.0 / 0.3048}
-UNIT_FACTOR_RTOL = 1e-6  # the factors are written to at least 7 digits
 # Smallest lateral extent of a profile that has what the pipeline needs: a wheel's flange and
 # tread (the flange alone is ~40 mm wide in S1002: back face -70 mm to the flange root -26 mm),
 # a rail head down both faces (60E1 head: 72 mm). Narrower data are a unit factor off.
@@ -78,206 +85,6 @@ MIN_WHEEL_EXTENT = 0.040  # [m]
 MIN_RAIL_EXTENT = 0.030  # [m]
 # A point cut off under the kept profile may lie this much above it (measurement noise ~0.01 mm).
 OCCLUDED_TOL = 0.01 * MM  # [m]
-
-
-@dataclass(frozen=True)
-class RawPoints:
-    """Points of a profile file in metres, package orientation not yet checked."""
-
-    x: np.ndarray  # (n,) lateral [m]
-    z: np.ndarray  # (n,) vertical [m]
-    lines: np.ndarray  # (n,) 1-based line numbers in the file
-    path: Path
-    unit_flag: str  # how the unit was set, named in unit errors
-    notes: tuple[str, ...] = ()  # header remarks used later (e.g. "inclined")
-
-
-def _err(path: Path, msg: str) -> ProfileError:
-    return ProfileError(f"{path}: {msg}")
-
-
-_NUM = r"[-+]?(?:\d+\.?\d*|\.\d+)(?:[eE][-+]?\d+)?"
-_PAIR_SPLIT = re.compile(r"[,;\s]+")
-
-
-def _numbers(text: str) -> list[float] | None:
-    parts = [p for p in _PAIR_SPLIT.split(text.strip()) if p]
-    try:
-        return [float(p) for p in parts]
-    except ValueError:
-        return None
-
-
-# --------------------------------------------------------------------------------------------
-# Parsers
-
-
-def parse_csv(path: Path) -> RawPoints:
-    """Two columns ``lateral, vertical``; header allowed; unit from the header or the extent."""
-    text = path.read_text(encoding="utf-8-sig", errors="replace").splitlines()
-    xs, zs, ln = [], [], []
-    unit = None
-    header_seen = False
-    for i, line in enumerate(text, start=1):
-        s = line.strip()
-        if not s or s.startswith("#"):
-            if s.startswith("#") and unit is None:
-                unit = _unit_in(s)
-            continue
-        nums = _numbers(s)
-        if nums is None or len(nums) < 2:
-            if not xs and not header_seen:
-                header_seen = True
-                unit = _unit_in(s) or unit
-                continue
-            raise _err(
-                path,
-                f"line {i}: {line!r} is not two numbers (lateral, vertical); fix or delete the "
-                "line (only one header line is allowed, before the data)",
-            )
-        if len(nums) > 2:
-            raise _err(
-                path, f"line {i}: {len(nums)} columns; a profile CSV has two (lateral, vertical)"
-            )
-        xs.append(nums[0])
-        zs.append(nums[1])
-        ln.append(i)
-    if not xs:
-        raise _err(path, "no data lines: expected two numeric columns (lateral, vertical)")
-    x = np.array(xs)
-    z = np.array(zs)
-    if unit is None:
-        ext = np.nanmax(x) - np.nanmin(x) if np.isfinite(x).any() else 0.0
-        unit = "mm" if ext > 1.0 else "m"
-        flag = f"unit inferred from the extent ({unit}); state it in the header, e.g. 's_mm,F_mm'"
-    else:
-        flag = f"unit '{unit}' from the header"
-    f = MM if unit == "mm" else 1.0
-    return RawPoints(x * f, z * f, np.array(ln), path, flag)
-
-
-def _unit_in(header: str) -> str | None:
-    h = header.lower()
-    if re.search(r"(?<![a-z])mm(?![a-z])|\[mm\]|_mm\b", h):
-        return "mm"
-    if re.search(r"\[m\]|_m\b|\(m\)|(?<![a-z])m(?![a-z])", h):
-        return "m"
-    return None
-
-
-def parse_simpack(path: Path) -> tuple[RawPoints, dict[str, str]]:
-    """SIMPACK ``.prw``/``.prr``: header keys and points, in metres, mirror flags applied."""
-    lines = path.read_text(encoding="utf-8-sig", errors="replace").splitlines()
-    keys: dict[str, str] = {}
-    xs, zs, ln = [], [], []
-    in_points = False
-    in_header = False
-    for i, line in enumerate(lines, start=1):
-        body = line.split("!", 1)[0].strip()
-        if not body:
-            continue
-        low = body.lower()
-        if low == "point.begin":
-            in_points = True
-            continue
-        if low == "point.end":
-            in_points = False
-            continue
-        if low in ("header.begin", "header.end"):
-            in_header = low == "header.begin"
-            keys["header"] = "present"
-            continue
-        if in_points:
-            nums = _numbers(body)
-            if nums is None or len(nums) not in (2, 3):
-                raise _err(
-                    path,
-                    f"line {i}: {line.strip()!r} inside point.begin/point.end is not 'y z' or "
-                    "'y z weight'; fix the numbers or comment the line out with '!'",
-                )
-            xs.append(nums[0])
-            zs.append(nums[1])
-            ln.append(i)
-        elif "=" in body:
-            k, v = body.split("=", 1)
-            # Keys of the header block are kept as 'header.<key>': its 'type' (0 rail, 1 wheel)
-            # is the profile kind, the spline block's 'type' is the original data file's type.
-            k = ("header." if in_header else "") + k.strip().lower()
-            keys.setdefault(k, v.strip().strip("'"))
-    if not xs:
-        raise _err(path, "no points between 'point.begin' and 'point.end'")
-    try:
-        factor = float(keys.get("units.len.f", "1"))
-    except ValueError:
-        raise _err(path, f"units.len.f = {keys['units.len.f']!r} is not a number") from None
-    if not (math.isfinite(factor) and factor > 0):
-        raise _err(path, f"units.len.f = {factor!r} must be positive (1000 for millimetres)")
-    if not any(abs(factor / f - 1.0) < UNIT_FACTOR_RTOL for f in SIMPACK_UNIT_FACTORS.values()):
-        known = ", ".join(f"{v:g} ({k})" for k, v in SIMPACK_UNIT_FACTORS.items())
-        raise _err(
-            path,
-            f"units.len.f = {factor:g} is not a length unit: it is the number of user length "
-            f"units per metre, one of {known}; set the factor of the unit the points are in",
-        )
-    x = np.array(xs) / factor
-    z = np.array(zs) / factor
-    if keys.get("mirror.y", "0").strip() == "1":
-        x = -x
-    if keys.get("mirror.z", "0").strip() == "1":
-        z = -z
-    notes = []
-    comment = keys.get("comment", "").lower()
-    if re.search(r"cant|inclin|tilt", comment):
-        notes.append("inclined")
-    flag = f"units.len.f = {factor:g} (user length units per metre)"
-    return RawPoints(x, z, np.array(ln), path, flag, tuple(notes)), keys
-
-
-def parse_miniprof(path: Path) -> tuple[RawPoints, dict[str, str]]:
-    """MiniProf ``.whl``/``.ban``: ``key=value`` header, then ``X Y`` [mm] after ``ColumnDef``."""
-    lines = path.read_text(encoding="utf-8-sig", errors="replace").splitlines()
-    keys: dict[str, str] = {}
-    xs, zs, ln = [], [], []
-    in_points = False
-    for i, line in enumerate(lines, start=1):
-        s = line.strip()
-        if not s:
-            continue
-        if not in_points:
-            if "=" in s:
-                k, v = s.split("=", 1)
-                keys[k.strip().lower()] = v.strip()
-                if k.strip().lower() == "columndef":
-                    cols = [c.strip().upper() for c in v.split(",")]
-                    if cols[:2] != ["X", "Y"]:
-                        raise _err(
-                            path,
-                            f"line {i}: ColumnDef={v.strip()} is not supported; "
-                            "the reader expects ColumnDef=X,Y",
-                        )
-                    in_points = True
-                continue
-            raise _err(
-                path,
-                f"line {i}: {s!r} is neither 'key=value' nor data; MiniProf points "
-                "must follow a 'ColumnDef=X,Y' line",
-            )
-        nums = _numbers(s.lstrip('"'))
-        if nums is None or len(nums) < 2:
-            raise _err(path, f"line {i}: {s!r} is not an 'X Y' pair; fix or delete the line")
-        xs.append(nums[0])
-        zs.append(nums[1])
-        ln.append(i)
-    if not xs:
-        raise _err(path, "no points after 'ColumnDef=X,Y'")
-    x = np.array(xs) * MM
-    z = np.array(zs) * MM
-    notes = []
-    tilt = keys.get("tilt", "").strip()
-    if tilt and _numbers(tilt) and abs(_numbers(tilt)[0]) > 0:
-        notes.append("inclined")
-    flag = "MiniProf files are in millimetres (no unit flag)"
-    return RawPoints(x, z, np.array(ln), path, flag, tuple(notes)), keys
 
 
 # --------------------------------------------------------------------------------------------
@@ -439,7 +246,7 @@ def _orient(p: RawPoints) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
 def wheel_from_points(
     p: RawPoints, *, smoothing: float | None = None, name: str | None = None, source_extra: str = ""
 ) -> WheelProfile:
-    """The wheel-profile pipeline (rules 2-6 of the module) on points ``(s, F)`` in metres."""
+    """The wheel-profile pipeline (rules 2-7 of the module) on points ``(s, F)`` in metres."""
     _check_finite_and_units(p)
     _check_min_extent(p, MIN_WHEEL_EXTENT, "wheel profile (flange and tread)")
     notes = []
@@ -599,7 +406,7 @@ def estimate_inclination(y: np.ndarray, z: np.ndarray) -> float:
 def rail_from_points(
     p: RawPoints, *, smoothing: float | None = None, name: str | None = None
 ) -> RailProfile:
-    """The rail-profile pipeline (rules 2-6 of the module) on points ``(y, z)`` in metres."""
+    """The rail-profile pipeline (rules 2-7 of the module) on points ``(y, z)`` in metres."""
     _check_finite_and_units(p)
     _check_min_extent(p, MIN_RAIL_EXTENT, "rail head")
     notes = []
