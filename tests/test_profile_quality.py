@@ -243,3 +243,18 @@ def test_no_tracked_file_over_2_mb():
         for p in (repo / folder).rglob("*"):
             if p.is_file():
                 assert p.stat().st_size < 2_000_000, p
+
+
+def test_vertical_step_on_a_rail_top_is_an_error(tmp_path):
+    # The same fault on a rail: the 60E1 head every 0.1 mm with a 0.5 mm step at y = 15 mm.
+    uic60_mod = importlib.import_module("wheelrail_mj.profiles.uic60")
+    y = np.linspace(-36.0, 36.0, 721)
+    z = uic60_mod.uic60_mm(y)
+    k = int(np.argmin(np.abs(y - 15.0)))
+    y2 = np.insert(y, k + 1, y[k])
+    z2 = np.insert(z, k + 1, z[k] + 0.5)
+    z2[k + 2 :] += 0.5
+    p = _csv(tmp_path / "rstep.csv", y2, z2, header="y_mm,z_mm")
+    with pytest.raises(ProfileError, match=r"rstep\.csv: a vertical step at lateral coordinate "
+                       r"-?15 mm"):
+        load_rail_profile(p)
