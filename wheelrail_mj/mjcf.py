@@ -412,7 +412,8 @@ def _build_track(path: Path, kv: dict[str, str]) -> Track:
         raise _err(path, el, f"bad layout: {e}", "see docs/mjcf_annotations.md, layout") from e
     except ProfileError as e:
         raise _err(path, el, f"rail/inclination does not load: {e}",
-                   "a built-in rail (UIC60) or a rail file relative to the MJCF") from e
+                   "a built-in rail (UIC60, MBench_UIC60) or a rail file relative to the MJCF"
+                   ) from e
     except ValueError as e:
         raise _err(path, el, str(e), "see docs/mjcf_annotations.md, track keys") from e
 
@@ -503,7 +504,8 @@ def _wheel(
         spline = place_wheel(prof, r0, side)
     except ProfileError as e:
         raise _err(path, el, f"profile '{spec_txt}' does not load: {e}",
-                   "a built-in name (S1002, cone-1:40, cylinder) or a file relative to the MJCF"
+                   "a built-in name (S1002, cone-1:40, cylinder, MBench_S1002) or a file "
+                   "relative to the MJCF"
                    ) from e
     return WheelSpec(
         name=name, site=kv["site"], body=kv["body"], side=side, profile=prof,

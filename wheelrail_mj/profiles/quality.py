@@ -24,15 +24,16 @@ there. What this module finds:
 
 Thresholds (what a measured profile's noise is vs what a real defect is):
 
-* The noise of a contact profilometer of the MiniProf kind is of order 0.01 mm (standard
-  deviation; the value the smoothing test of tests/test_profiles_readers.py assumes for "a good
-  profilometer"). On such noise the spike estimate ``e`` has a standard deviation of
-  ``sqrt(1.75) σ = 1.32 σ`` (coefficients 1, -1/4, -1/4, -1/2, -1/2, 1/4, 1/4 of seven
-  independent points), 0.013 mm. :data:`SPIKE_WARN` = 0.05 mm is 3.8 of those and 5 σ of the
-  noise: a warning. :data:`SPIKE_ERROR` = 0.1 mm is 7.6 standard deviations and 10 %
-  of the rolling-radius difference a wheelset of conicity 0.18 makes at 3 mm (2 × 0.18 × 3 mm
-  ≈ 1.1 mm), the amplitude of EN 15302's tan γe(3 mm): a defect that corrupts the conicity, an
-  error. The analytic S1002 / 60E1 files shipped with the package (MBench) give ``|e|`` ≤
+* The noise of a wheel/rail profilometer (a MiniProf-type contact follower or a laser) is of
+  order 0.01 mm (standard deviation; the value the smoothing test of
+  tests/test_profiles_readers.py assumes for "a good laser profilometer"). On such noise the
+  spike estimate ``e`` has a standard deviation of ``sqrt(1.75) σ = 1.32 σ`` (coefficients 1,
+  -1/4, -1/4, -1/2, -1/2, 1/4, 1/4 of seven independent points), 0.013 mm.
+  :data:`SPIKE_WARN` = 0.05 mm is 3.8 of those and 5 σ of the noise: a warning.
+  :data:`SPIKE_ERROR` = 0.1 mm is 7.6 standard deviations and 10 % of the rolling-radius
+  difference a wheelset of conicity 0.18 makes at 3 mm (2 × 0.18 × 3 mm ≈ 1.1 mm), the
+  amplitude of EN 15302's tan γe(3 mm): a defect that corrupts the conicity, an error. The
+  analytic S1002 / 60E1 files shipped with the package (MBench) give ``|e|`` ≤
   0.004 mm (their 7-digit rounding and the curvature terms the estimate leaves).
 * :data:`KINK_ANGLE` = 0.2 rad (11.5 deg) over :data:`KINK_BASE` = 1 mm is the turn of an arc of
   5 mm radius: smaller than every radius of the standard profiles (S1002 flange tip R12, 60E1
