@@ -33,8 +33,9 @@ Thresholds (what a measured profile's noise is vs what a real defect is):
   :data:`SPIKE_ERROR` = 0.1 mm is 7.6 standard deviations and 10 % of the rolling-radius
   difference a wheelset of conicity 0.18 makes at 3 mm (2 × 0.18 × 3 mm ≈ 1.1 mm), the
   amplitude of EN 15302's tan γe(3 mm): a defect that corrupts the conicity, an error. The
-  analytic S1002 / 60E1 files shipped with the package (MBench) give ``|e|`` ≤
-  0.004 mm (their 7-digit rounding and the curvature terms the estimate leaves).
+  analytic S1002 / 60E1 files shipped with the package (MBench) give ``|e|`` ≤ 0.009 mm
+  (measured: the curvature changes over the 7 points that the estimate does not cancel, at the
+  sections' joins, and the files' 8-digit rounding), none with the neighbours' lean of a spike.
 * :data:`KINK_ANGLE` = 0.2 rad (11.5 deg) over :data:`KINK_BASE` = 1 mm is the turn of an arc of
   5 mm radius: smaller than every radius of the standard profiles (S1002 flange tip R12, 60E1
   gauge corner R13: 5.0 and 4.6 deg over 1 mm, measured on the MBench files) and than the
