@@ -201,6 +201,6 @@ def check_points(
             "check the measurement there (a stitch or a stray segment); contact on a corner "
             "jumps", False)
     for f in findings:
-        if f.severity == "warning":
-            warnings.warn(ProfileQualityWarning(f.message, f), stacklevel=4)
+        if f.severity == "warning":  # stacklevel 6: the caller of load_wheel/rail_profile
+            warnings.warn(ProfileQualityWarning(f.message, f), stacklevel=6)
     return findings
