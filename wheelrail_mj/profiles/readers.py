@@ -4,34 +4,45 @@ Every reader turns the file into points in the field-side-positive conventions o
 docs/conventions.md (wheel ``(s, F)``, rail ``(y, z)`` with ``z`` up), in metres, and then one
 common pipeline checks them and fits the spline. The rules, in order:
 
-1. **Parse.** A line that is neither header, comment nor a pair of numbers is an error naming the
-   line. SIMPACK: points between ``point.begin`` and ``point.end`` (``!`` starts a comment), unit
-   factor ``units.len.f`` (user length per metre: 1000 = mm), ``mirror.y``/``mirror.z`` applied
-   (value negated), ``inversion`` ignored (the order is normalised below). MiniProf: ``key=value``
-   header, points after ``ColumnDef=X,Y``, millimetres; a leading ``"`` (a point inside the same
-   segment) is dropped. CSV: comma, semicolon, tab or blank separated; a header line is allowed;
-   the unit is taken from the header (``mm`` or ``m``, e.g. ``s_mm,F_mm``) or, without one, from
-   the extent (more than 1: millimetres).
+1. **Parse** (:mod:`~wheelrail_mj.profiles.parsers`). A line that is neither header, comment
+   nor a pair of numbers is an error naming the line; a UTF-8 byte-order mark is dropped.
+   SIMPACK: points between ``point.begin`` and ``point.end`` (``!`` starts a comment), unit
+   factor ``units.len.f`` (user length per metre: 1000 = mm; a factor that is no length unit is
+   an error), ``mirror.y``/``mirror.z`` applied (value negated), ``inversion`` ignored (the order
+   is normalised below); the profile kind is the ``type`` of the ``header`` block (0 rail, 1
+   wheel), or the suffix (``.prw`` wheel, ``.prr`` rail) in a file without a header block.
+   MiniProf: ``key=value`` header, points after ``ColumnDef=X,Y``, millimetres; a leading ``"``
+   (a point inside the same segment) is dropped. CSV: comma, semicolon, tab or blank separated;
+   a header line is allowed; the unit is taken from the header (``mm`` or ``m``, e.g.
+   ``s_mm,F_mm``) or, without one, from the extent (more than 1: millimetres).
 2. **Orientation.** Format conventions: SIMPACK wheel ``(y, z)`` = ``(s, F)`` after its mirror
    flags; SIMPACK rail ``y`` toward the field side, ``z`` down; MiniProf rail ``X`` toward the
    gauge side, ``Y`` down; MiniProf wheel ``X`` toward the field side, ``Y`` down; CSV as the
    package convention. Then the shape decides, and a flip is recorded in ``source``: a wheel's
    flange (the extreme of ``F`` farthest from the median) must be a maximum and lie at ``s < 0``;
    a rail's head must be a maximum (its middle above its ends).
-3. **Checks.** NaN or inf: error naming the point. Two consecutive identical points: error naming
-   both. Units: a lateral extent over 1 m (a millimetre file read as metres) or under 1 mm (a
-   metre file read as millimetres) is an error naming the unit flag.
+3. **Checks.** NaN or inf: error naming the point; so is a point more than 1 m from the median
+   height (a broken number). Two consecutive identical points: error naming both. Units: a
+   lateral extent over 1 m (a millimetre file read as metres) or under 1 mm (a metre file read
+   as millimetres) is an error naming the unit flag; so is one under the 40 mm of a wheel's
+   flange and tread or the 30 mm of a rail head (or the file holds only part of a profile).
 4. **Function part.** The lateral coordinate must increase along the profile where the profile is
    not steep. From the flattest point outward, the first point where the lateral coordinate stops
    increasing ends the profile on that side *if* the profile is steeper than 60 deg there (a
-   vertical or overhanging flange back face or rail flank): the rest of that side is dropped.
-   Elsewhere (tread, rail top) a reversal is an error naming the point.
+   vertical or overhanging flange back face or rail flank) and what lies beyond is that face
+   going on down (within 30 deg of the vertical) or under the kept profile: the rest of that
+   side is dropped. A vertical step with the profile going on beyond it is an error naming the
+   two points (cutting there would lose the tread beyond); elsewhere (tread, rail top) a
+   reversal is an error naming the point.
 5. **Reference.** Wheel: ``F`` is shifted so ``F(0) = 0`` at the tape circle; if the data do not
    contain ``s = 0`` (origin elsewhere), the tape circle is put 70 mm from the flange back face
    (EN 13715). Rail: an inclined rail (the Manchester benchmark rail is drawn inclined 1:40) is
    rotated upright (see :func:`estimate_inclination`); ``z`` is shifted so the top is at 0 and
    ``y`` so that the head centre (midway between the two sides 14 mm below the top) is at 0.
-6. **Spline.** Interpolating (cubic through the points, resampled on the uniform grid) or, with
+6. **Quality** (:mod:`~wheelrail_mj.profiles.quality`): spikes over 0.1 mm are errors; spikes
+   over 0.05 mm and kinks (over 11.5 deg within 1 mm) are :class:`ProfileQualityWarning` s,
+   kept on the profile as ``findings``.
+7. **Spline.** Interpolating (cubic through the points, resampled on the uniform grid) or, with
    ``smoothing = σ`` [m], a quintic smoothing spline ``scipy.interpolate.UnivariateSpline`` with
    the smoothing condition ``Σ (y_i - f(x_i))² <= n σ²`` (the choice its documentation gives for
    noise of standard deviation σ).
@@ -40,14 +51,15 @@ common pipeline checks them and fits the spline. The rules, in order:
 from __future__ import annotations
 
 import math
-import re
-from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 from scipy.interpolate import UnivariateSpline
 from scipy.optimize import brentq, minimize_scalar
 
+from .parsers import RawPoints, parse_csv, parse_miniprof, parse_simpack
+from .parsers import file_error as _err
+from .quality import check_points
 from .spline import fit_uniform_spline, hermite_uniform_spline
 from .types import ProfileError, RailProfile, WheelProfile
 
@@ -66,192 +78,13 @@ GAUGE_DEPTH = 0.014  # [m] depth of the gauge point below the top of rail
 STANDARD_INCLINATIONS = (math.atan(1 / 40), math.atan(1 / 30), math.atan(1 / 20))
 INCLINATION_SNAP_TOL = 2e-3  # [rad]
 MAX_INCLINATION = 0.1  # [rad] search range of the estimate
-
-
-@dataclass(frozen=True)
-class RawPoints:
-    """Points of a profile file in metres, package orientation not yet checked."""
-
-    x: np.ndarray  # (n,) lateral [m]
-    z: np.ndarray  # (n,) vertical [m]
-    lines: np.ndarray  # (n,) 1-based line numbers in the file
-    path: Path
-    unit_flag: str  # how the unit was set, named in unit errors
-    notes: tuple[str, ...] = ()  # header remarks used later (e.g. "inclined")
-
-
-def _err(path: Path, msg: str) -> ProfileError:
-    return ProfileError(f"{path}: {msg}")
-
-
-_NUM = r"[-+]?(?:\d+\.?\d*|\.\d+)(?:[eE][-+]?\d+)?"
-_PAIR_SPLIT = re.compile(r"[,;\s]+")
-
-
-def _numbers(text: str) -> list[float] | None:
-    parts = [p for p in _PAIR_SPLIT.split(text.strip()) if p]
-    try:
-        return [float(p) for p in parts]
-    except ValueError:
-        return None
-
-
-# --------------------------------------------------------------------------------------------
-# Parsers
-
-
-def parse_csv(path: Path) -> RawPoints:
-    """Two columns ``lateral, vertical``; header allowed; unit from the header or the extent."""
-    text = path.read_text(errors="replace").splitlines()
-    xs, zs, ln = [], [], []
-    unit = None
-    header_seen = False
-    for i, line in enumerate(text, start=1):
-        s = line.strip()
-        if not s or s.startswith("#"):
-            if s.startswith("#") and unit is None:
-                unit = _unit_in(s)
-            continue
-        nums = _numbers(s)
-        if nums is None or len(nums) < 2:
-            if not xs and not header_seen:
-                header_seen = True
-                unit = _unit_in(s) or unit
-                continue
-            raise _err(
-                path,
-                f"line {i}: {line!r} is not two numbers (lateral, vertical); fix or delete the "
-                "line (only one header line is allowed, before the data)",
-            )
-        if len(nums) > 2:
-            raise _err(
-                path, f"line {i}: {len(nums)} columns; a profile CSV has two (lateral, vertical)"
-            )
-        xs.append(nums[0])
-        zs.append(nums[1])
-        ln.append(i)
-    if not xs:
-        raise _err(path, "no data lines: expected two numeric columns (lateral, vertical)")
-    x = np.array(xs)
-    z = np.array(zs)
-    if unit is None:
-        ext = np.nanmax(x) - np.nanmin(x) if np.isfinite(x).any() else 0.0
-        unit = "mm" if ext > 1.0 else "m"
-        flag = f"unit inferred from the extent ({unit}); state it in the header, e.g. 's_mm,F_mm'"
-    else:
-        flag = f"unit '{unit}' from the header"
-    f = MM if unit == "mm" else 1.0
-    return RawPoints(x * f, z * f, np.array(ln), path, flag)
-
-
-def _unit_in(header: str) -> str | None:
-    h = header.lower()
-    if re.search(r"(?<![a-z])mm(?![a-z])|\[mm\]|_mm\b", h):
-        return "mm"
-    if re.search(r"\[m\]|_m\b|\(m\)|(?<![a-z])m(?![a-z])", h):
-        return "m"
-    return None
-
-
-def parse_simpack(path: Path) -> tuple[RawPoints, dict[str, str]]:
-    """SIMPACK ``.prw``/``.prr``: header keys and points, in metres, mirror flags applied."""
-    lines = path.read_text(errors="replace").splitlines()
-    keys: dict[str, str] = {}
-    xs, zs, ln = [], [], []
-    in_points = False
-    for i, line in enumerate(lines, start=1):
-        body = line.split("!", 1)[0].strip()
-        if not body:
-            continue
-        low = body.lower()
-        if low == "point.begin":
-            in_points = True
-            continue
-        if low == "point.end":
-            in_points = False
-            continue
-        if in_points:
-            nums = _numbers(body)
-            if nums is None or len(nums) not in (2, 3):
-                raise _err(
-                    path,
-                    f"line {i}: {line.strip()!r} inside point.begin/point.end is not 'y z' or "
-                    "'y z weight'; fix the numbers or comment the line out with '!'",
-                )
-            xs.append(nums[0])
-            zs.append(nums[1])
-            ln.append(i)
-        elif "=" in body:
-            k, v = body.split("=", 1)
-            # First occurrence wins: 'type' is the header's (0 rail, 1 wheel), not spline.type.
-            keys.setdefault(k.strip().lower(), v.strip().strip("'"))
-    if not xs:
-        raise _err(path, "no points between 'point.begin' and 'point.end'")
-    try:
-        factor = float(keys.get("units.len.f", "1"))
-    except ValueError:
-        raise _err(path, f"units.len.f = {keys['units.len.f']!r} is not a number") from None
-    if not factor > 0:
-        raise _err(path, f"units.len.f = {factor!r} must be positive (1000 for millimetres)")
-    x = np.array(xs) / factor
-    z = np.array(zs) / factor
-    if keys.get("mirror.y", "0").strip() == "1":
-        x = -x
-    if keys.get("mirror.z", "0").strip() == "1":
-        z = -z
-    notes = []
-    comment = keys.get("comment", "").lower()
-    if re.search(r"cant|inclin|tilt", comment):
-        notes.append("inclined")
-    flag = f"units.len.f = {factor:g} (user length units per metre)"
-    return RawPoints(x, z, np.array(ln), path, flag, tuple(notes)), keys
-
-
-def parse_miniprof(path: Path) -> tuple[RawPoints, dict[str, str]]:
-    """MiniProf ``.whl``/``.ban``: ``key=value`` header, then ``X Y`` [mm] after ``ColumnDef``."""
-    lines = path.read_text(errors="replace").splitlines()
-    keys: dict[str, str] = {}
-    xs, zs, ln = [], [], []
-    in_points = False
-    for i, line in enumerate(lines, start=1):
-        s = line.strip()
-        if not s:
-            continue
-        if not in_points:
-            if "=" in s:
-                k, v = s.split("=", 1)
-                keys[k.strip().lower()] = v.strip()
-                if k.strip().lower() == "columndef":
-                    cols = [c.strip().upper() for c in v.split(",")]
-                    if cols[:2] != ["X", "Y"]:
-                        raise _err(
-                            path,
-                            f"line {i}: ColumnDef={v.strip()} is not supported; "
-                            "the reader expects ColumnDef=X,Y",
-                        )
-                    in_points = True
-                continue
-            raise _err(
-                path,
-                f"line {i}: {s!r} is neither 'key=value' nor data; MiniProf points "
-                "must follow a 'ColumnDef=X,Y' line",
-            )
-        nums = _numbers(s.lstrip('"'))
-        if nums is None or len(nums) < 2:
-            raise _err(path, f"line {i}: {s!r} is not an 'X Y' pair; fix or delete the line")
-        xs.append(nums[0])
-        zs.append(nums[1])
-        ln.append(i)
-    if not xs:
-        raise _err(path, "no points after 'ColumnDef=X,Y'")
-    x = np.array(xs) * MM
-    z = np.array(zs) * MM
-    notes = []
-    tilt = keys.get("tilt", "").strip()
-    if tilt and _numbers(tilt) and abs(_numbers(tilt)[0]) > 0:
-        notes.append("inclined")
-    flag = "MiniProf files are in millimetres (no unit flag)"
-    return RawPoints(x, z, np.array(ln), path, flag, tuple(notes)), keys
+# Smallest lateral extent of a profile that has what the pipeline needs: a wheel's flange and
+# tread (the flange alone is ~40 mm wide in S1002: back face -70 mm to the flange root -26 mm),
+# a rail head down both faces (60E1 head: 72 mm). Narrower data are a unit factor off.
+MIN_WHEEL_EXTENT = 0.040  # [m]
+MIN_RAIL_EXTENT = 0.030  # [m]
+# A point cut off under the kept profile may lie this much above it (measurement noise ~0.01 mm).
+OCCLUDED_TOL = 0.01 * MM  # [m]
 
 
 # --------------------------------------------------------------------------------------------
@@ -264,8 +97,8 @@ def _check_finite_and_units(p: RawPoints) -> None:
         k = int(bad[0])
         raise _err(
             p.path,
-            f"point {k} (line {int(p.lines[k])}) is ({p.x[k]!r}, {p.z[k]!r}): NaN or infinite "
-            f"coordinates ({bad.size} such point(s)); remove or repair them",
+            f"point {k} (line {int(p.lines[k])}) is ({float(p.x[k])!r}, {float(p.z[k])!r}): NaN or "
+            f"infinite coordinates ({bad.size} such point(s)); remove or repair them",
         )
     ext = float(p.x.max() - p.x.min())
     if ext > MAX_EXTENT_M:
@@ -280,6 +113,15 @@ def _check_finite_and_units(p: RawPoints) -> None:
             f"lateral extent {ext:g} m is under 1 mm: the file looks like metres read as "
             f"millimetres ({p.unit_flag}); set the unit to metres",
         )
+    dev = np.abs(p.z - np.median(p.z))
+    if float(dev.max()) > MAX_EXTENT_M:
+        k = int(np.argmax(dev))
+        raise _err(
+            p.path,
+            f"point {k} (line {int(p.lines[k])}) at ({float(p.x[k]):.6g}, {float(p.z[k]):.6g}) m "
+            f"is {dev[k]:.4g} m from the profile's median height, more than {MAX_EXTENT_M:g} m: a "
+            f"broken number or a unit mix-up ({p.unit_flag}); repair the point",
+        )
     same = np.flatnonzero((np.diff(p.x) == 0) & (np.diff(p.z) == 0))
     if same.size:
         k = int(same[0])
@@ -288,6 +130,17 @@ def _check_finite_and_units(p: RawPoints) -> None:
             f"points {k} and {k + 1} (lines {int(p.lines[k])}, {int(p.lines[k + 1])}) are the "
             f"same point ({p.x[k] / MM:.6g}, {p.z[k] / MM:.6g}) mm ({same.size} duplicate(s)); "
             "delete the duplicates",
+        )
+
+
+def _check_min_extent(p: RawPoints, minimum: float, what: str) -> None:
+    ext = float(p.x.max() - p.x.min())
+    if ext < minimum:
+        raise _err(
+            p.path,
+            f"lateral extent {ext / MM:.4g} mm is under the {minimum / MM:g} mm of a {what}: "
+            f"the file holds only part of the profile, or its unit is wrong ({p.unit_flag}); "
+            "give the whole profile, in the unit the file states",
         )
 
 
@@ -314,7 +167,45 @@ def _function_part(x: np.ndarray, z: np.ndarray, lines: np.ndarray, path: Path) 
                 i0 = k + 1
                 break
             raise _err(path, _reversal_msg(k, x, z, lines))
+    _check_dropped(x, z, lines, path, i0, i1)
     return np.arange(i0, i1 + 1)
+
+
+def _check_dropped(
+    x: np.ndarray, z: np.ndarray, lines: np.ndarray, path: Path, i0: int, i1: int
+) -> None:
+    """The points cut off beyond a steep reversal must be a face, not the rest of the profile.
+
+    A back face (or a rail's gauge face) that turns vertical or overhangs is cut where the
+    lateral coordinate stops increasing; what lies beyond is the face going on down (within a
+    cone of STEEP_ANGLE about the vertical through the cut point) or the underside of the head
+    (within the kept lateral range and below the kept profile: no wheel or rail can touch it).
+    Anything else is a step inside the profile (two points with the same lateral coordinate
+    on a tread): cutting there would drop the profile beyond without a word, so it is an error.
+    """
+    kept_x, kept_z = x[i0 : i1 + 1], z[i0 : i1 + 1]
+    cone = 1.0 / math.tan(STEEP_ANGLE)
+    for cut, dropped, seg in ((i1, range(i1 + 1, x.size), i1), (i0, range(i0 - 1, -1, -1), i0 - 1)):
+        for j in dropped:
+            if kept_x[0] <= x[j] <= kept_x[-1]:
+                ok = z[j] <= np.interp(x[j], kept_x, kept_z) + OCCLUDED_TOL
+            else:
+                ok = abs(x[j] - x[cut]) <= cone * abs(z[j] - z[cut])
+            if not ok:
+                raise _err(path, _step_msg(seg, j, x, z, lines))
+
+
+def _step_msg(k: int, j: int, x, z, lines) -> str:
+    order = np.sort(lines)
+    idx = [int(np.searchsorted(order, lines[m])) for m in (k, k + 1)]
+    what = "a vertical step" if x[k + 1] == x[k] else "an overhang (the lateral coordinate returns)"
+    return (
+        f"{what} at lateral coordinate {x[k] / MM:.4g} mm (points {idx[0]} and {idx[1]}, lines "
+        f"{int(lines[k])}, {int(lines[k + 1])}): height {z[k] / MM:.6g} mm then "
+        f"{z[k + 1] / MM:.6g} mm, and the profile goes on beyond it (point on line "
+        f"{int(lines[j])} at {x[j] / MM:.4g} mm), which a profile that must be a function of the "
+        "lateral coordinate would lose; repair the step (delete the stray points, or re-measure)"
+    )
 
 
 def _reversal_msg(k: int, x, z, lines) -> str:
@@ -335,7 +226,10 @@ def _spline(x: np.ndarray, z: np.ndarray, smoothing: float | None, path: Path):
         n = max(int(math.ceil((x[-1] - x[0]) / FILE_GRID_STEP)), 8)
         xs = np.linspace(x[0], x[-1], n + 1)
         return hermite_uniform_spline(x[0], (x[-1] - x[0]) / n, us(xs), us(xs, 1), us(xs, 2))
-    return fit_uniform_spline(x, z, h=FILE_GRID_STEP)
+    try:
+        return fit_uniform_spline(x, z, h=FILE_GRID_STEP)
+    except ValueError as e:  # the checks before should leave nothing: name the file regardless
+        raise _err(path, f"the points do not make a spline ({e}); check the points") from None
 
 
 def _orient(p: RawPoints) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -352,8 +246,9 @@ def _orient(p: RawPoints) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
 def wheel_from_points(
     p: RawPoints, *, smoothing: float | None = None, name: str | None = None, source_extra: str = ""
 ) -> WheelProfile:
-    """The wheel-profile pipeline (rules 2-6 of the module) on points ``(s, F)`` in metres."""
+    """The wheel-profile pipeline (rules 2-7 of the module) on points ``(s, F)`` in metres."""
     _check_finite_and_units(p)
+    _check_min_extent(p, MIN_WHEEL_EXTENT, "wheel profile (flange and tread)")
     notes = []
     x, z = p.x.copy(), p.z.copy()
     med = float(np.median(z))
@@ -389,6 +284,7 @@ def wheel_from_points(
             f"{MIN_FLANGE_HEIGHT / MM:g} mm): not a flanged wheel profile, or the tape circle "
             "(s = 0) is misplaced",
         )
+    findings = _quality(x, z, ln, p, "s")
     sp = _spline(x, z, smoothing, p.path)
     tip_s = _spline_max(sp, float(x[max(k_tip - 1, 0)]), float(x[min(k_tip + 1, x.size - 1)]))
     src = str(p.path) + (f" ({'; '.join(notes)})" if notes else "") + source_extra
@@ -398,7 +294,19 @@ def wheel_from_points(
         spline=sp,
         flange_back_s=back_s,
         flange_tip_s=tip_s,
+        findings=findings,
     )
+
+
+def _quality(x: np.ndarray, z: np.ndarray, ln: np.ndarray, p: RawPoints, coord: str):
+    """The quality findings of the final points (warnings); errors raised together."""
+    findings = check_points(x, z, ln, np.sort(p.lines), p.path, coord)
+    errors = [f.message for f in findings if f.severity == "error"]
+    if errors:
+        more = f" ({len(errors) - 1} more such point(s): " + "; ".join(errors[1:4]) + ")" \
+            if len(errors) > 1 else ""
+        raise ProfileError(errors[0] + more)
+    return tuple(findings)
 
 
 def _spline_max(sp, a: float, b: float) -> float:
@@ -498,8 +406,9 @@ def estimate_inclination(y: np.ndarray, z: np.ndarray) -> float:
 def rail_from_points(
     p: RawPoints, *, smoothing: float | None = None, name: str | None = None
 ) -> RailProfile:
-    """The rail-profile pipeline (rules 2-6 of the module) on points ``(y, z)`` in metres."""
+    """The rail-profile pipeline (rules 2-7 of the module) on points ``(y, z)`` in metres."""
     _check_finite_and_units(p)
+    _check_min_extent(p, MIN_RAIL_EXTENT, "rail head")
     notes = []
     x, z, ln = _orient(p)
     n = x.size
@@ -537,6 +446,7 @@ def rail_from_points(
         )
     x = x - 0.5 * (cr[0] + cr[1])
     z = z - z.max()
+    findings = _quality(x, z, ln, p, "y")
     sp = _spline(x, z, smoothing, p.path)
     # The grid top may miss the true top by O(h^2 z''): put the spline's own maximum at z = 0.
     yy = np.linspace(sp.lo, sp.hi, 20 * sp.coeffs.shape[0] + 1)
@@ -545,7 +455,8 @@ def rail_from_points(
     c[:, 0] -= top
     sp = type(sp)(lo=sp.lo, h=sp.h, coeffs=c)
     src = str(p.path) + (f" ({'; '.join(notes)})" if notes else "")
-    return RailProfile(name=name or p.path.stem, source=src, spline=sp, inclination_removed=removed)
+    return RailProfile(name=name or p.path.stem, source=src, spline=sp, inclination_removed=removed,
+                       findings=findings)
 
 
 # --------------------------------------------------------------------------------------------
@@ -558,9 +469,19 @@ def _read_points(path: Path, kind: str) -> RawPoints:
         return parse_csv(path)
     if suf in (".prw", ".prr"):
         raw, keys = parse_simpack(path)
-        t = keys.get("type", "").strip()
+        t = keys.get("header.type", "").strip()
         want = "1" if kind == "wheel" else "0"
-        if t in ("0", "1") and t != want:
+        if "header" not in keys:
+            # No header block: the suffix is all there is to say what the profile is.
+            other = "wheel" if suf == ".prw" else "rail"
+            if other != kind:
+                raise _err(
+                    path,
+                    f"the file has no header block (header.begin ... header.end with 'type = "
+                    f"0' rail or '1' wheel) and its suffix {suf} is that of a {other} profile; "
+                    f"it was given as a {kind} profile: give a {kind} profile file",
+                )
+        elif t in ("0", "1") and t != want:
             other = "wheel" if t == "1" else "rail"
             raise _err(
                 path,
