@@ -1,15 +1,26 @@
-"""Recording a run: preallocated per-wheel time series, written as ``results.npz`` +
-``summary.json``, readable after an interrupt.
+"""Recording a run: per-wheel time series streamed to ``records.bin`` (raw float64 rows, layout
+in ``records.json``) with ``summary.json`` saying what they are, crash-consistent at every flush.
 
-The recorder keeps numpy arrays sized for the whole run (chunks are added if a run outgrows
-them). :meth:`Recorder.flush` writes the rows recorded so far atomically (a temporary file, then
-``os.replace``), so a reader never sees a half-written file; :class:`~wheelrail_mj.simulation.
-Simulation` flushes every :data:`FLUSH_SECONDS` of wall time and on KeyboardInterrupt/SIGTERM.
+Memory does not grow with the run length: :class:`Recorder` fills a buffer of
+:data:`CHUNK_ROWS` rows and appends it to ``records.bin`` when full (or keeps it in memory for
+a run without an output folder). :meth:`Recorder.flush` appends the rows so far, fsyncs, and
+replaces ``summary.json`` atomically (a temporary file, then ``os.replace``): the summary
+states the requested duration, the simulated time, whether the run is complete and why not.
+A reader takes the whole rows present in ``records.bin`` (a row torn by a kill is ignored), so
+a killed, interrupted or failed run stays readable (:meth:`Results.load`, which also reads the
+``results.npz`` of earlier versions). ``benchmarks/bench_memory.py`` measures this format
+against periodic ``.npz`` rewrites and HDF5.
+
+:class:`OutputFolder` checks an output folder before any simulation (a folder, writable, not
+used by another run: an ``fcntl`` lock; not holding an earlier run's results unless
+``overwrite``, which clears that run's files).
 """
 
 from __future__ import annotations
 
+import fcntl
 import json
+import math
 import os
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -17,8 +28,16 @@ from typing import Any
 
 import numpy as np
 
-FLUSH_SECONDS = 10.0  # wall-clock interval between periodic writes of an output folder
-_GROW = 4096  # rows added when a run outgrows its preallocation
+FLUSH_SECONDS = 10.0  # wall-clock interval between periodic flushes of an output folder
+CHUNK_ROWS = 1024  # rows buffered before they are appended to records.bin (kB per wheelset)
+RECORDS = "records.bin"  # raw little-endian float64 rows
+HEADER = "records.json"  # the row layout of records.bin
+SUMMARY = "summary.json"
+LEGACY = "results.npz"  # the whole-run archive of earlier versions (read by Results.load)
+LOCK = ".wheelrail.lock"  # held (fcntl.flock) by the run writing the folder
+MANIFEST = ".wheelrail-files"  # files written by the folder's run, cleared by overwrite
+FORMAT = "wheelrail-records-1"
+_DTYPE = np.dtype("<f8")
 
 # name -> trailing shape given n wheels, nq (qpos), nv (qvel)
 _FIELDS = {
@@ -69,6 +88,38 @@ FIELD_DOC = {
 }
 
 
+class OutputError(ValueError):
+    """An output folder that cannot be used or written (named, with the fix)."""
+
+
+def layout(n_wheels: int, nq: int, nv: int) -> tuple[dict[str, tuple[int, tuple[int, ...]]], int]:
+    """``{field: (first column, trailing shape)}`` of one float64 row, and the row width."""
+    cols: dict[str, tuple[int, tuple[int, ...]]] = {}
+    off = 0
+    for key, f in _FIELDS.items():
+        shape = tuple(f(n_wheels, nq, nv))
+        cols[key] = (off, shape)
+        off += math.prod(shape)
+    return cols, off
+
+
+def _views(buf: np.ndarray, cols: dict[str, tuple[int, tuple[int, ...]]], rows: int
+           ) -> dict[str, np.ndarray]:
+    """Per-field views ``(rows, *shape)`` into a ``(rows, width)`` row-major float64 block."""
+    width = buf.shape[1] if buf.ndim == 2 else 0
+    out = {}
+    for key, (off, shape) in cols.items():
+        inner = []
+        stride = _DTYPE.itemsize
+        for d in reversed(shape):
+            inner.insert(0, stride)
+            stride *= d
+        out[key] = np.ndarray((rows, *shape), dtype=buf.dtype, buffer=buf,
+                              offset=off * _DTYPE.itemsize,
+                              strides=(width * _DTYPE.itemsize, *inner))
+    return out
+
+
 @dataclass
 class Results:
     """A run's recorded series (arrays indexed [record, wheel, ...]) and its events."""
@@ -86,64 +137,241 @@ class Results:
 
     @classmethod
     def load(cls, folder: str | Path) -> Results:
-        """Read ``folder/results.npz`` (and ``summary.json`` if present)."""
+        """Read a run's folder: ``records.bin`` + ``records.json`` (the streamed form; every
+        whole row present, memory-mapped) or the ``results.npz`` of earlier versions; with
+        ``summary.json`` where present (``info``: complete or not, why, the times)."""
         folder = Path(folder)
-        with np.load(folder / "results.npz", allow_pickle=False) as z:
+        summary: dict[str, Any] = {}
+        if (folder / SUMMARY).exists():
+            summary = json.loads((folder / SUMMARY).read_text())
+        if (folder / HEADER).exists():
+            head = json.loads((folder / HEADER).read_text())
+            if head.get("format") != FORMAT:
+                raise ValueError(f"{folder / HEADER}: format {head.get('format')!r} is not "
+                                 f"{FORMAT!r}; fix: read it with the version that wrote it")
+            cols = {k: (int(v[0]), tuple(v[1])) for k, v in head["columns"].items()}
+            width = int(head["width"])
+            path = folder / RECORDS
+            rows = path.stat().st_size // (width * _DTYPE.itemsize) if path.exists() else 0
+            if rows:
+                buf = np.memmap(path, dtype=_DTYPE, mode="c", shape=(rows, width))
+            else:
+                buf = np.zeros((0, width), dtype=_DTYPE)
+            return cls(_views(buf, cols, rows), list(head["wheel_names"]),
+                       summary.get("events", []), summary)
+        if not (folder / LEGACY).exists():
+            raise FileNotFoundError(f"{folder}: no {HEADER} or {LEGACY}: not the output folder "
+                                    "of a run; fix: give the --out folder of a run")
+        with np.load(folder / LEGACY, allow_pickle=False) as z:
             arrays = {k: z[k] for k in z.files if k != "wheel_names"}
             names = [str(s) for s in z["wheel_names"]]
-        summary = {}
-        if (folder / "summary.json").exists():
-            summary = json.loads((folder / "summary.json").read_text())
         return cls(arrays, names, summary.get("events", []), summary)
 
 
+class OutputFolder:
+    """An output folder checked and claimed before a run writes it.
+
+    ``OutputFolder(path, overwrite=False)`` raises :class:`OutputError` (a ``ValueError``
+    naming the path, what is wrong and the fix) if the path is a file or lies under one, cannot
+    be created or written, is being written by another run (an ``fcntl`` lock on ``.wheelrail.
+    lock``, released when this object is closed or the process ends), or holds an earlier run's
+    results (``overwrite``: that run's files, as listed in its manifest, are removed). One
+    process holds a folder once: claiming it again returns the same holder (:meth:`claim`).
+    """
+
+    _held: dict[Path, OutputFolder] = {}
+
+    @classmethod
+    def claim(cls, path: str | Path | OutputFolder, *, overwrite: bool = False) -> OutputFolder:
+        if isinstance(path, OutputFolder):
+            path.users += 1
+            return path
+        key = Path(path).resolve()
+        held = cls._held.get(key)
+        if held is not None and held._fd is not None:
+            held.users += 1
+            return held
+        return cls(path, overwrite=overwrite)
+
+    def __init__(self, path: str | Path, *, overwrite: bool = False) -> None:
+        self.path = Path(path)
+        self.users = 1
+        self._fd: int | None = None
+        p = self.path
+        if p.exists() and not p.is_dir():
+            raise OutputError(f"{p}: exists and is not a folder; fix: give a folder path "
+                              "(it is created if missing)")
+        for parent in p.parents:
+            if parent.exists():
+                if not parent.is_dir():
+                    raise OutputError(f"{p}: {parent} is a file, not a folder; fix: give a "
+                                      "path under a folder")
+                break
+        try:
+            p.mkdir(parents=True, exist_ok=True)
+            fd = os.open(p / LOCK, os.O_RDWR | os.O_CREAT, 0o644)
+        except OSError as exc:
+            raise OutputError(f"{p}: cannot create or write the folder ({exc.strerror}); fix: "
+                              "give a writable folder") from exc
+        try:
+            fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except OSError as exc:
+            other = os.pread(fd, 64, 0).decode(errors="replace").strip() or "?"
+            os.close(fd)
+            raise OutputError(f"{p}: another run (pid {other}) is writing this folder; fix: "
+                              "wait for it or give another output folder") from exc
+        try:
+            os.ftruncate(fd, 0)
+            os.pwrite(fd, str(os.getpid()).encode(), 0)
+            probe = p / ".wheelrail-probe"
+            probe.write_bytes(b"0")
+            probe.unlink()
+        except OSError as exc:
+            os.close(fd)
+            raise OutputError(f"{p}: cannot write in the folder ({exc.strerror}); fix: give a "
+                              "writable folder with free space") from exc
+        self._fd = fd
+        earlier = self.earlier_files()
+        if earlier:
+            if not overwrite:
+                self.close()
+                shown = ", ".join(f.name for f in earlier[:4]) + (", ..." if len(earlier) > 4
+                                                                  else "")
+                raise OutputError(f"{p}: holds an earlier run's results ({shown}); fix: give "
+                                  "another output folder or add --overwrite (which removes "
+                                  "them)")
+            for f in earlier:
+                f.unlink(missing_ok=True)
+            (p / MANIFEST).unlink(missing_ok=True)
+        OutputFolder._held[p.resolve()] = self
+
+    def earlier_files(self) -> list[Path]:
+        """The files of an earlier run in the folder: its manifest's and the core names."""
+        p = self.path
+        names = {RECORDS, HEADER, SUMMARY, LEGACY, f"{LEGACY}.tmp.npz", f"{SUMMARY}.tmp"}
+        if (p / MANIFEST).exists():
+            names |= {n for n in (p / MANIFEST).read_text().splitlines() if n and "/" not in n}
+        return sorted(p / n for n in names if (p / n).is_file())
+
+    def register(self, *paths: str | Path) -> None:
+        """Note files of this run (plots, video, tables) so that ``overwrite`` clears them."""
+        with open(self.path / MANIFEST, "a") as f:
+            for q in paths:
+                f.write(Path(q).name + "\n")
+
+    def close(self) -> None:
+        """Release one claim; the lock goes with the last."""
+        self.users -= 1
+        if self.users > 0 or self._fd is None:
+            return
+        OutputFolder._held.pop(self.path.resolve(), None)
+        os.close(self._fd)
+        self._fd = None
+
+    def __enter__(self) -> OutputFolder:
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.close()
+
+
 class Recorder:
-    """Preallocated recording of a run, flushable to a folder at any time."""
+    """A run's records, streamed: rows buffered :data:`CHUNK_ROWS` at a time and appended to
+    ``folder/records.bin`` (or kept in memory without a folder)."""
 
     def __init__(self, n_wheels: int, nq: int, nv: int, wheel_names: list[str],
-                 capacity: int) -> None:
+                 folder: str | Path | None = None, *, chunk_rows: int = CHUNK_ROWS) -> None:
         self.n, self.nq, self.nv = n_wheels, nq, nv
         self.names = list(wheel_names)
-        self.k = 0
-        self._cap = max(int(capacity), 1)
-        self.arrays = {
-            k: np.full((self._cap, *f(n_wheels, nq, nv)), np.nan) for k, f in _FIELDS.items()
-        }
-
-    def _grow(self) -> None:
-        for k, a in self.arrays.items():
-            pad = np.full((_GROW, *a.shape[1:]), np.nan)
-            self.arrays[k] = np.concatenate([a, pad])
-        self._cap += _GROW
+        self.cols, self.width = layout(n_wheels, nq, nv)
+        self.k = 0  # rows recorded
+        self._rows = max(int(chunk_rows), 1)
+        self._buf = np.full((self._rows, self.width), np.nan)
+        self.views = _views(self._buf, self.cols, self._rows)
+        self._i = 0  # rows in the buffer
+        self._done = 0  # of those, rows already written out
+        self._chunks: list[np.ndarray] = []
+        self.folder = Path(folder) if folder is not None else None
+        self._file = None
+        if self.folder is not None:
+            head = {"format": FORMAT, "dtype": _DTYPE.str, "width": self.width,
+                    "wheel_names": self.names,
+                    "columns": {k: [o, list(s)] for k, (o, s) in self.cols.items()},
+                    "fields": FIELD_DOC}
+            _atomic_write(self.folder / HEADER, json.dumps(head, indent=1))
+            self._file = open(self.folder / RECORDS, "wb", buffering=0)  # noqa: SIM115
 
     def append(self, row: dict[str, np.ndarray | float]) -> None:
-        if self.k >= self._cap:
-            self._grow()
+        if self._i == self._rows:
+            self._spill()
+        views, i = self.views, self._i
         for key, val in row.items():
-            self.arrays[key][self.k] = val
+            views[key][i] = val
+        self._i = i + 1
         self.k += 1
 
-    def results(self, events: list[dict[str, Any]], info: dict[str, Any]) -> Results:
-        return Results({k: a[: self.k].copy() for k, a in self.arrays.items()}, self.names,
-                       list(events), dict(info))
+    def _write_pending(self) -> None:
+        """Append the buffered rows not yet written (to the file or the in-memory chunks)."""
+        if self._i > self._done:
+            block = self._buf[self._done: self._i]
+            if self._file is not None:
+                self._file.write(block.tobytes())
+            else:
+                self._chunks.append(block.copy())
+            self._done = self._i
 
-    def flush(self, folder: str | Path, events: list[dict[str, Any]],
-              info: dict[str, Any]) -> None:
-        """Write ``results.npz`` and ``summary.json`` of the rows so far, atomically."""
-        folder = Path(folder)
-        folder.mkdir(parents=True, exist_ok=True)
-        data = {k: a[: self.k] for k, a in self.arrays.items()}
-        data["wheel_names"] = np.asarray(self.names)
-        tmp = folder / "results.npz.tmp.npz"
-        np.savez(tmp, **data)
-        os.replace(tmp, folder / "results.npz")
+    def _spill(self) -> None:
+        self._write_pending()
+        self._i = self._done = 0
+
+    def results(self, events: list[dict[str, Any]], info: dict[str, Any]) -> Results:
+        """The rows so far: memory-mapped from the folder's file, else from memory."""
+        self._write_pending()
+        if self._file is not None:
+            if self.k:
+                buf = np.memmap(self.folder / RECORDS, dtype=_DTYPE, mode="c",
+                                shape=(self.k, self.width))
+            else:
+                buf = np.zeros((0, self.width))
+        else:
+            buf = np.concatenate(self._chunks) if self._chunks else np.zeros((0, self.width))
+            self._chunks = [buf]
+        return Results(_views(buf, self.cols, self.k), self.names, list(events), dict(info))
+
+    def flush(self, events: list[dict[str, Any]], info: dict[str, Any]) -> None:
+        """Append the rows so far to ``records.bin``, fsync, and replace ``summary.json``
+        (``info`` + the events and the record count) atomically. An ``OSError`` (a full disk)
+        leaves no temporary file behind."""
+        if self._file is None:
+            return
+        self._write_pending()
+        os.fsync(self._file.fileno())
         summary = dict(info)
         summary["events"] = list(events)
         summary["records"] = self.k
+        summary["records_file"] = RECORDS
         summary["fields"] = FIELD_DOC
-        tmpj = folder / "summary.json.tmp"
-        tmpj.write_text(json.dumps(summary, indent=2, default=_json_default))
-        os.replace(tmpj, folder / "summary.json")
+        _atomic_write(self.folder / SUMMARY,
+                      json.dumps(summary, indent=2, default=_json_default))
+
+    def close(self) -> None:
+        if self._file is not None:
+            self._file.close()
+
+
+def _atomic_write(path: Path, text: str) -> None:
+    """Write ``text`` to ``path`` through a temporary file and ``os.replace``; the temporary
+    file is removed if the write fails (a full disk)."""
+    tmp = path.with_name(path.name + ".tmp")
+    try:
+        with open(tmp, "w") as f:
+            f.write(text)
+            f.flush()
+            os.fsync(f.fileno())
+        os.replace(tmp, path)
+    except OSError:
+        tmp.unlink(missing_ok=True)
+        raise
 
 
 def _json_default(o: Any) -> Any:

@@ -7,9 +7,11 @@ record.
 
 Per step the wheel/rail layer of :mod:`wheelrail_mj.solver` runs between ``mj_step1`` and
 ``mj_step2`` (no MuJoCo callback is installed: they are process-global). Recording is at every
-``record_every``-th step into preallocated arrays (:mod:`wheelrail_mj.results`); with an output
-folder the rows so far are written every :data:`~wheelrail_mj.results.FLUSH_SECONDS` and when the
-run ends, also by Ctrl-C or SIGTERM, so an interrupted run leaves readable results.
+``record_every``-th step (:mod:`wheelrail_mj.results`); with an output folder the records stream
+to disk (memory does not grow with the run) and ``summary.json`` says what they are at every
+flush (every :data:`~wheelrail_mj.results.FLUSH_SECONDS` and when the run ends, also by Ctrl-C
+or SIGTERM, which only set a flag checked between steps), so an interrupted, killed or failed
+run leaves readable results marked incomplete, with why.
 """
 
 from __future__ import annotations
@@ -18,6 +20,7 @@ import dataclasses
 import math
 import signal
 import sys
+import threading
 import time
 from pathlib import Path
 from typing import Any
@@ -25,7 +28,7 @@ from typing import Any
 import mujoco
 import numpy as np
 
-from wheelrail_mj.results import FLUSH_SECONDS, Recorder, Results
+from wheelrail_mj.results import FLUSH_SECONDS, OutputFolder, Recorder, Results
 from wheelrail_mj.solver import (
     DerailmentStop,
     DivergenceError,
@@ -37,6 +40,17 @@ from wheelrail_mj.solver import (
 PROGRESS_AFTER_S = 3.0  # wall seconds before a progress bar appears (short runs stay quiet)
 PROGRESS_EVERY_S = 0.5
 SETTLE_ITERATIONS = 4  # vertical placement of the vehicle on its rails at the start
+SETTLE_REGULARISATION = 1e-12  # [m²] added to J Jᵀ: rows of a wheelset are never dependent
+PRESCRIBED_ARMATURE = 1e6  # [kg] a dof this heavy is kinematic (drives, docs/mjcf_annotations)
+# Time-step criterion (Simulation.time_step_check): an equivalent conicity above that of new
+# S1002 on UIC60 1:40 (0.15-0.2, `wheelrail conicity`), with a margin for worn wheels, and the
+# steps per kinematic wavelength below which runs fail (measured on scene_suspended.xml with
+# --lateral 0.003 and these values: 8.4 steps (40 m/s, dt 0.02 s) and 11 (60 m/s, 0.01 s) run
+# 3 s; 5.6 steps (60 m/s, dt 0.02 s) lift a wheel at 0.54 s)
+TAN_GAMMA_E_MAX = 0.3
+STEPS_PER_WAVELENGTH = 8.0
+_RESET_WARNINGS = (mujoco.mjtWarning.mjWARN_BADQPOS, mujoco.mjtWarning.mjWARN_BADQVEL,
+                   mujoco.mjtWarning.mjWARN_BADQACC)
 _INTEGRATORS = {
     "euler": mujoco.mjtIntegrator.mjINT_EULER,
     "implicitfast": mujoco.mjtIntegrator.mjINT_IMPLICITFAST,
@@ -76,6 +90,11 @@ class Simulation:
     fast : the compiled per-step path (default); False: the straightforward numpy reference
         (same equations, round-off differences; ``benchmarks/bench_accuracy.py``)
     """
+
+    # the run's bookkeeping before run() sets it (summary.json: info())
+    _status: str = "not started"
+    _duration: float | None = None
+    _t_end: float | None = None
 
     def __init__(
         self,
@@ -170,12 +189,18 @@ class Simulation:
         self._steps = 0
         self.stopped = None
 
-    def settle(self) -> None:
+    def settle(self, *, hold: list[int] | tuple[int, ...] = ()) -> None:
         """Place the vehicle on its rails: Gauss-Newton on qpos, minimal-norm corrections
-        ``dq = −J_nᵀ (J_n J_nᵀ)⁻¹ h1`` with the constraint rows of (1.14-1.15), so the gaps
-        (1.4) vanish (a lateral offset set by the user is kept up to the normals' lateral part).
-        Velocities are untouched."""
+        ``dq = −J_nᵀ (J_n J_nᵀ)⁻¹ h1`` with the constraint rows of (1.14-1.15) restricted to the
+        free dofs, so the gaps (1.4) vanish. Held, never moved: the dofs prescribed by the drive
+        (:meth:`prescribed_dofs`) and the dofs in ``hold`` (an initial condition the user set,
+        such as a lateral offset). Velocities are untouched."""
         m, d = self.model, self.data
+        fixed = set(self.prescribed_dofs()) | {int(i) for i in hold}
+        free = np.array([i for i in range(m.nv) if i not in fixed], dtype=np.intp)
+        if free.size == 0:
+            return
+        dq = np.zeros(m.nv)
         for _ in range(SETTLE_ITERATIONS):
             mujoco.mj_kinematics(m, d)
             mujoco.mj_comPos(m, d)
@@ -184,11 +209,23 @@ class Simulation:
             except DerailmentStop:
                 self.solver.events.clear()
                 return
-            A = Jn @ Jn.T + 1e-12 * np.eye(Jn.shape[0])
-            dq = -Jn.T @ np.linalg.solve(A, gap)
+            J = Jn[:, free]
+            A = J @ J.T + SETTLE_REGULARISATION * np.eye(J.shape[0])
+            dq[free] = -J.T @ np.linalg.solve(A, gap)
             mujoco.mj_integratePos(m, d.qpos, dq, 1.0)
         mujoco.mj_forward(m, d)
         self.solver.reset()
+
+    def prescribed_dofs(self) -> list[int]:
+        """Dofs whose motion is prescribed, which settling must not move: the drive's joints
+        (frame and pivot modes) and any dof of armature >= :data:`PRESCRIBED_ARMATURE` (a
+        kinematic joint, docs/mjcf_annotations.md)."""
+        m = self.model
+        spec = getattr(self.vehicle, "drive", None)
+        dofs = {int(i) for i in getattr(spec, "dofs", ()) if int(i) >= 0}
+        dofs |= {int(i) for i in np.flatnonzero(np.asarray(m.dof_armature)
+                                                 >= PRESCRIBED_ARMATURE)}
+        return sorted(dofs)
 
     def _settle(self) -> None:
         self.settle()
@@ -287,20 +324,35 @@ class Simulation:
         }
 
     def info(self) -> dict[str, Any]:
-        """What summary.json says about the run."""
+        """What summary.json says about the run: options, times, and what the records are
+        (``status``, ``complete``, ``incomplete_reason``; written at every flush)."""
         o = dataclasses.asdict(self.options)
         sim_time = float(self.data.time)
+        status = self._status
+        reasons = {
+            "running": f"the run was in progress at this flush (t = {sim_time:.6g} s of "
+                       f"{self._t_end:.6g} s); if no later flush replaced this file, the "
+                       "process was killed",
+            "not started": "run() was not called",
+        }
+        reason = None if status == "complete" else reasons.get(status, self.stopped)
         return {
             "model": str(getattr(self.vehicle, "path", "")),
             "wheels": list(self.vehicle.names),
             "options": {**o, "dt": self.model.opt.timestep, "speed": self.speed,
                         "record_every": self.record_every,
                         "integrator": int(self.model.opt.integrator)},
+            "status": status,
+            "complete": status == "complete",
+            "incomplete_reason": reason,
+            "requested_duration_s": self._duration,
+            "requested_end_time_s": self._t_end,
             "steps": self._steps,
             "sim_time_s": sim_time,
             "wall_time_s": self.wall_time,
             "real_time_factor": sim_time / self.wall_time if self.wall_time > 0 else None,
             "stopped": self.stopped,
+            "time_step_check": self.time_step_check(),
         }
 
     def events(self) -> list[dict[str, Any]]:
@@ -312,41 +364,101 @@ class Simulation:
             return None
         return self._recorder.results(self.events(), self.info())
 
-    def run(self, duration: float, *, progress: bool = True, out: str | Path | None = None
-            ) -> Results:
+    def time_step_check(self) -> str | None:
+        """Why the time step is too large for the speed, or None.
+
+        Criterion: a wheelset's creep-free kinematic (Klingel) oscillation has the wavelength
+        ``L = 2π √(r0 e / tan γe)`` (wheelrail_mj/conicity.py); the explicit coupling of lateral
+        and yaw motion through the creepages (1.27-1.29) needs the step's travel ``V dt`` to
+        resolve it with at least :data:`STEPS_PER_WAVELENGTH` steps, at the largest equivalent
+        conicity :data:`TAN_GAMMA_E_MAX` of worn wheels. ``e`` is the mean half distance of the
+        wheels' design positions, ``r0`` their mean tape-circle radius.
+        """
+        h, V = float(self.model.opt.timestep), abs(float(self.speed))
+        e = float(np.mean(np.abs(self._nominal_y)))
+        r0 = float(np.mean(np.asarray(self.vehicle.r0)))
+        if not (V > 0 and e > 0 and r0 > 0):
+            return None
+        wavelength = 2 * math.pi * math.sqrt(r0 * e / TAN_GAMMA_E_MAX)
+        travel = V * h
+        if travel * STEPS_PER_WAVELENGTH <= wavelength:
+            return None
+        return (f"the time step dt = {h:g} s is too large for V = {V:g} m/s: the vehicle "
+                f"travels {travel:.3g} m per step, more than 1/{STEPS_PER_WAVELENGTH:g} of the "
+                f"shortest kinematic wavelength {wavelength:.3g} m (tan γe = "
+                f"{TAN_GAMMA_E_MAX:g}); fix: --dt {wavelength / STEPS_PER_WAVELENGTH / V:.2g} "
+                "or smaller")
+
+    def run(self, duration: float, *, progress: bool = True,
+            out: str | Path | OutputFolder | None = None, overwrite: bool = True) -> Results:
         """Run for ``duration`` [s] of simulated time (or until a stop event).
 
-        With ``out`` the results are written to ``out/results.npz`` and ``out/summary.json``
-        periodically and at the end, also on Ctrl-C / SIGTERM (then re-raised). A diverging step
-        raises :class:`~wheelrail_mj.solver.DivergenceError` (naming dt) after the results so far
-        are written.
+        With ``out`` (a folder, checked and locked before the first step: :class:`~wheelrail_mj.
+        results.OutputFolder`; ``overwrite`` removes an earlier run's files there, False refuses
+        such a folder) the records stream to ``out/records.bin`` and ``out/summary.json`` says
+        what they are, at every flush (every :data:`~wheelrail_mj.results.FLUSH_SECONDS`) and
+        at the end. SIGINT and SIGTERM only set a flag that is checked between steps (no
+        exception is ever raised inside compiled code): the run stops after the step in
+        progress, flushes, and raises :class:`RunInterrupted` (a ``KeyboardInterrupt``; its
+        ``exit_status`` is 128 + the signal). A diverging step, or MuJoCo resetting a bad state
+        (its BADQPOS/BADQVEL/BADQACC warnings), raises :class:`~wheelrail_mj.solver.
+        DivergenceError` after the results so far are written; a failed write raises the
+        ``OSError`` after the run has stopped.
         """
         if not (duration >= 0 and math.isfinite(duration)):
             raise ValueError(f"run(duration={duration!r}): give a duration >= 0 in seconds")
+        d = self.data
+        for name in ("qpos", "qvel"):
+            bad = np.flatnonzero(~np.isfinite(getattr(d, name)))
+            if bad.size:
+                raise ValueError(f"{getattr(self.vehicle, 'path', 'model')}: the initial {name} "
+                                 f"is not finite at index {int(bad[0])} "
+                                 f"({getattr(d, name)[bad[0]]}); fix: give finite initial "
+                                 "values")
         h = self.model.opt.timestep
         n_steps = int(round(duration / h))
+        folder = None
         if self._recorder is None:
+            if out is not None:
+                folder = OutputFolder.claim(out, overwrite=overwrite)
             self._recorder = Recorder(self.solver.n, self.model.nq, self.model.nv,
                                       list(self.vehicle.names),
-                                      n_steps // self.record_every + 2)
-        self._out = Path(out) if out is not None else None
-        old_term = None
-        if self._out is not None:
-            def _on_term(signum, frame):  # noqa: ARG001
-                raise KeyboardInterrupt("SIGTERM")
-            try:
-                old_term = signal.signal(signal.SIGTERM, _on_term)
-            except ValueError:  # not the main thread
-                old_term = None
+                                      folder.path if folder is not None else None)
+        elif out is not None:
+            given = out.path if isinstance(out, OutputFolder) else Path(out)
+            if (self._recorder.folder is None
+                    or given.resolve() != self._recorder.folder.resolve()):
+                raise ValueError(f"run(out={str(given)!r}): this simulation records to "
+                                 f"{self._recorder.folder}; fix: continue into the same folder "
+                                 "or start a new Simulation")
+        self._out = self._recorder.folder
+        self._duration = float(duration)
+        self._t_end = float(d.time) + n_steps * h
+        self._status = "running"
+        received: list[int] = []
+
+        def _on_signal(signum: int, frame: Any) -> None:  # noqa: ARG001
+            received.append(signum)  # only a flag: checked between steps
+
+        previous = {}
+        if threading.current_thread() is threading.main_thread():
+            for sig in (signal.SIGINT, signal.SIGTERM):
+                previous[sig] = signal.signal(sig, _on_signal)
+        warn = [d.warning[int(w)] for w in _RESET_WARNINGS]
+        warned = sum(w.number for w in warn)
         start = time.perf_counter()
         wall0 = self.wall_time
         last_flush = last_print = start
         shown = False
         try:
             for k in range(n_steps):
+                if received:
+                    break
                 self.step()
                 if self.stopped:
                     break
+                if warn[0].number + warn[1].number + warn[2].number != warned:
+                    self._diverged_by_reset(warn)
                 now = time.perf_counter()
                 if self._out is not None and now - last_flush > FLUSH_SECONDS:
                     self.wall_time = wall0 + now - start
@@ -357,29 +469,68 @@ class Simulation:
                     _progress(k + 1, n_steps, now - start)
                     last_print = now
                     shown = True
-        except DivergenceError:
-            self.wall_time = wall0 + time.perf_counter() - start
-            self.stopped = "diverged"
-            self._flush()
+        except DivergenceError as exc:
+            self._end(start, wall0, "diverged", f"diverged: {exc}")
             raise
         except KeyboardInterrupt:
+            self._end(start, wall0, "interrupted", "interrupted")
+            raise
+        except OSError as exc:
+            self._status = "write failed"
+            self.stopped = f"the results could not be written: {exc}"
             self.wall_time = wall0 + time.perf_counter() - start
-            self.stopped = "interrupted"
-            self._flush()
             raise
         finally:
-            if old_term is not None:
-                signal.signal(signal.SIGTERM, old_term)
-        self.wall_time = wall0 + time.perf_counter() - start
-        if shown:
-            _progress(n_steps, n_steps, self.wall_time - wall0)
-            print(file=sys.stderr)
-        self._flush()
+            for sig, old in previous.items():
+                signal.signal(sig, old)
+            if shown:
+                print(file=sys.stderr)
+            if folder is not None:
+                folder.close()
+        if received:
+            name = signal.Signals(received[0]).name
+            self._end(start, wall0, "interrupted",
+                      f"interrupted by {name} at t = {d.time:.6g} s")
+            raise RunInterrupted(received[0], self.stopped, self._out)
+        if self.stopped:
+            check = self.time_step_check()
+            if check:
+                self.stopped += f" ({check})"
+        self._end(start, wall0, "stopped" if self.stopped else "complete", self.stopped)
         return self.results
+
+    def _end(self, start: float, wall0: float, status: str, stopped: str | None) -> None:
+        """Record how the run ended and flush."""
+        self.wall_time = wall0 + time.perf_counter() - start
+        self._status = status
+        self.stopped = stopped
+        self._flush()
+
+    def _diverged_by_reset(self, warn: list[Any]) -> None:
+        kinds = [n for n, w in zip(("qpos", "qvel", "qacc"), warn, strict=True) if w.number]
+        check = self.time_step_check()
+        raise DivergenceError(
+            f"{getattr(self.vehicle, 'path', 'model')}: MuJoCo found a non-finite or huge "
+            f"{'/'.join(kinds)} at t = {self.data.time:.6g} s and reset the state (dt = "
+            f"{self.model.opt.timestep:g} s): the step diverged; "
+            + (check if check else "try a smaller --dt"))
 
     def _flush(self) -> None:
         if self._out is not None and self._recorder is not None:
-            self._recorder.flush(self._out, self.events(), self.info())
+            self._recorder.flush(self.events(), self.info())
+
+
+class RunInterrupted(KeyboardInterrupt):
+    """SIGINT or SIGTERM ended a run between two steps; the records so far were flushed.
+
+    Attributes: ``signum``, ``exit_status`` (128 + signum: 130 for SIGINT, 143 for SIGTERM),
+    ``out`` (the output folder or None), and the message (``str``)."""
+
+    def __init__(self, signum: int, message: str | None, out: Path | None) -> None:
+        super().__init__(message)
+        self.signum = int(signum)
+        self.exit_status = 128 + self.signum
+        self.out = out
 
 
 def _progress(k: int, n: int, elapsed: float) -> None:
