@@ -10,9 +10,7 @@ def test_help_lists_every_command(capsys):
         assert name in out
 
 
-def test_unknown_command_fails():
-    import pytest
-
-    with pytest.raises(SystemExit) as exc:
-        main(["no-such-command"])
-    assert exc.value.code == 2
+def test_unknown_command_fails(capsys):
+    assert main(["no-such-command"]) == 2
+    err = capsys.readouterr().err
+    assert "no-such-command" in err and len(err.strip().splitlines()) == 1

@@ -20,7 +20,7 @@ from wheelrail_mj import render
 from wheelrail_mj.commands import demo
 
 BOGIES = {"front BAS 2000", "B4x4", "rear BAS 2000"}  # seed §1.4.4: the Tramway 2000's bogies
-OUTPUTS = ("results.npz", "summary.json", "attack_angles.png", "attack_angles.csv",
+OUTPUTS = ("records.bin", "records.json", "summary.json", "attack_angles.png", "attack_angles.csv",
            "attack_angles.md", "lateral_attack.png", "normal_forces.png")
 
 
@@ -98,5 +98,5 @@ def test_run_video_writes_run_mp4(tmp_path):
     rc = main(["run", str(models / "wheelset" / "scene.xml"), "--duration", "0.1", "--video",
                "--fps", "20", "--no-plots", "--out", str(tmp_path)])
     assert rc == 0
-    assert (tmp_path / "results.npz").is_file()
+    assert (tmp_path / "records.bin").is_file()
     assert (tmp_path / "run.mp4").stat().st_size > 0

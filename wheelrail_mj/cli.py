@@ -3,13 +3,23 @@
 Each command lives in ``wheelrail_mj/commands/<name>.py`` and provides ``add_arguments(parser)``
 and ``run(args) -> int``; modules are imported only for the command that runs, so ``wheelrail
 --help`` and light commands start fast.
+
+Every command-line error is one line on stderr naming the argument, the value and the fix, with
+exit status 2 (as argparse's own): the argument types below check each value while parsing,
+before any work, and :class:`CommandError` / ``ValueError`` from a command are printed the same
+way. An interrupted run exits 130 (SIGINT) or 143 (SIGTERM) with one line saying where its
+partial results are.
 """
 
 from __future__ import annotations
 
 import argparse
 import importlib
+import math
+import signal
 import sys
+from collections.abc import Callable
+from pathlib import Path
 
 # command name -> (module, one-line help)
 COMMANDS: dict[str, tuple[str, str]] = {
@@ -23,15 +33,78 @@ COMMANDS: dict[str, tuple[str, str]] = {
     "view": ("wheelrail_mj.commands.view", "interactive MuJoCo viewer with the contact layer"),
     "compare": ("wheelrail_mj.commands.compare", "equality vs injected vs native MuJoCo contact"),
 }
+EXIT_USAGE = 2  # argparse's status for a command-line error
+EXIT_FAILED = 1  # a run that failed after it started (a write error)
 
 
 class CommandError(Exception):
     """A user-facing error: printed as one line, exit status 2."""
 
 
+class _Parser(argparse.ArgumentParser):
+    """argparse with one-line errors (no usage block): ``wheelrail CMD: error: MESSAGE``."""
+
+    def error(self, message: str) -> None:  # type: ignore[override]
+        self.exit(EXIT_USAGE, f"{self.prog}: error: {message} (see {self.prog} --help)\n")
+
+
+# ------------------------------------------------------------------ argument types
+def number(kind: str, test: Callable[[float], bool], fix: str) -> Callable[[str], float]:
+    """An argparse type: a float passing ``test``, else the value, what it is not and ``fix``."""
+    def parse(text: str) -> float:
+        try:
+            v = float(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"{text!r} is not a number; fix: give {fix}"
+                                             ) from None
+        if not test(v):
+            raise argparse.ArgumentTypeError(f"{text!r} is not {kind}; fix: give {fix}")
+        return v
+
+    parse.__name__ = kind
+    return parse
+
+
+finite = number("a finite number", math.isfinite, "a finite number")
+positive = number("a positive finite number", lambda v: math.isfinite(v) and v > 0,
+                   "a number > 0")
+nonnegative = number("a finite number ≥ 0", lambda v: math.isfinite(v) and v >= 0,
+                      "a number ≥ 0")
+positive_or_inf = number("a positive number", lambda v: v > 0, "a number > 0 ('inf' allowed)")
+nonnegative_or_inf = number("a number ≥ 0", lambda v: v >= 0, "a number ≥ 0 ('inf' allowed)")
+
+
+def bounded(lo: float, hi: float, unit: str = "") -> Callable[[str], float]:
+    """A finite number in [lo, hi] (a physical range: the message names it)."""
+    u = f" {unit}" if unit else ""
+    return number(f"in [{lo:g}, {hi:g}]{u}", lambda v: math.isfinite(v) and lo <= v <= hi,
+                   f"a number from {lo:g} to {hi:g}{u}")
+
+
+def positive_int(text: str) -> int:
+    try:
+        v = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not an integer; fix: give a whole "
+                                         "number ≥ 1") from None
+    if v < 1:
+        raise argparse.ArgumentTypeError(f"{text!r} is not ≥ 1; fix: give a whole number ≥ 1")
+    return v
+
+
+def existing_file(text: str) -> Path:
+    p = Path(text)
+    if not p.is_file():
+        what = "a folder" if p.is_dir() else "no such file"
+        raise argparse.ArgumentTypeError(f"{text!r}: {what}; fix: give the path of an existing "
+                                         "file")
+    return p
+
+
+# ------------------------------------------------------------------ entry point
 def main(argv: list[str] | None = None) -> int:
     argv = sys.argv[1:] if argv is None else argv
-    parser = argparse.ArgumentParser(
+    parser = _Parser(
         prog="wheelrail",
         description="Railway vehicle dynamics on MuJoCo (units SI; conventions in "
         "docs/conventions.md).",
@@ -44,18 +117,65 @@ def main(argv: list[str] | None = None) -> int:
             mod = importlib.import_module(module)
             mod.add_arguments(p)
             p.set_defaults(_run=mod.run)
-    args = parser.parse_args(argv)
+    try:
+        args = parser.parse_args(argv)
+    except SystemExit as exc:  # a one-line argument error (status 2) or --help (0)
+        return int(exc.code or 0)
     if not getattr(args, "_run", None):
         parser.print_help()
-        return 0 if not argv else 2
+        return 0 if not argv else EXIT_USAGE
+    prefix = f"wheelrail {args.command}"
+    previous = _terminate_as_interrupt()
     try:
         return int(args._run(args) or 0)
-    except CommandError as exc:
-        print(f"wheelrail {args.command}: error: {exc}", file=sys.stderr)
-        return 2
-    except (ValueError, FileNotFoundError) as exc:
-        print(f"wheelrail {args.command}: error: {exc}", file=sys.stderr)
-        return 2
+    except (CommandError, ValueError, FileNotFoundError) as exc:
+        print(f"{prefix}: error: {exc}", file=sys.stderr)
+        return EXIT_USAGE
+    except KeyboardInterrupt as exc:
+        return _interrupted(prefix, exc)
+    except OSError as exc:  # a write failing during the run (a full disk): results so far kept
+        print(f"{prefix}: error: {exc}; what was written before is kept and marked incomplete",
+              file=sys.stderr)
+        return EXIT_FAILED
+    except SystemError as exc:
+        # an interrupt before the run (compiling, loading) can surface from a compiled call
+        # as "returned a result with an exception set", with the interrupt as its context
+        if isinstance(exc.__context__, KeyboardInterrupt):
+            return _interrupted(prefix, exc.__context__)
+        raise
+    finally:
+        if previous is not None:
+            signal.signal(signal.SIGTERM, previous)
+
+
+class _Terminated(KeyboardInterrupt):
+    """SIGTERM outside a run's stepping loop (loading, compiling, plotting)."""
+
+    exit_status = 128 + signal.SIGTERM
+
+
+def _interrupted(prefix: str, exc: KeyboardInterrupt) -> int:
+    """One line for an interrupt; the status is 128 + the signal (130 SIGINT, 143 SIGTERM).
+    A run's :class:`~wheelrail_mj.simulation.RunInterrupted` carries its folder and message."""
+    status = int(getattr(exc, "exit_status", 128 + signal.SIGINT))
+    what = str(exc) or f"interrupted by {signal.Signals(status - 128).name}"
+    where = getattr(exc, "out", None)
+    kept = (f"; the results so far, marked incomplete, are in {where}" if where is not None
+            else "")
+    print(f"{prefix}: {what}{kept}", file=sys.stderr)
+    return status
+
+
+def _terminate_as_interrupt() -> object | None:
+    """SIGTERM interrupts like Ctrl-C (a run replaces this by its own flag while it steps);
+    returns the previous handler, or None off the main thread."""
+    def on_term(signum: int, frame: object) -> None:  # noqa: ARG001
+        raise _Terminated("interrupted by SIGTERM")
+
+    try:
+        return signal.signal(signal.SIGTERM, on_term)
+    except ValueError:  # not the main thread
+        return None
 
 
 if __name__ == "__main__":

@@ -168,6 +168,31 @@ class Results:
         return cls(arrays, names, summary.get("events", []), summary)
 
 
+def check_folder(path: str | Path) -> Path:
+    """An output folder, created if missing, that can be written: else :class:`OutputError`
+    naming the path, what is wrong (a file, under a file, read-only, full) and the fix."""
+    p = Path(path)
+    if p.exists() and not p.is_dir():
+        raise OutputError(f"{p}: exists and is not a folder; fix: give a folder path (it is "
+                          "created if missing)")
+    for parent in p.parents:
+        if parent.exists():
+            if not parent.is_dir():
+                raise OutputError(f"{p}: {parent} is a file, not a folder; fix: give a path "
+                                  "under a folder")
+            break
+    probe = p / f".wheelrail-probe-{os.getpid()}"
+    try:
+        p.mkdir(parents=True, exist_ok=True)
+        probe.write_bytes(b"0")
+    except OSError as exc:
+        raise OutputError(f"{p}: cannot create or write the folder ({exc.strerror}); fix: give "
+                          "a writable folder with free space") from exc
+    finally:
+        probe.unlink(missing_ok=True)
+    return p
+
+
 class OutputFolder:
     """An output folder checked and claimed before a run writes it.
 
@@ -197,22 +222,12 @@ class OutputFolder:
         self.path = Path(path)
         self.users = 1
         self._fd: int | None = None
-        p = self.path
-        if p.exists() and not p.is_dir():
-            raise OutputError(f"{p}: exists and is not a folder; fix: give a folder path "
-                              "(it is created if missing)")
-        for parent in p.parents:
-            if parent.exists():
-                if not parent.is_dir():
-                    raise OutputError(f"{p}: {parent} is a file, not a folder; fix: give a "
-                                      "path under a folder")
-                break
+        p = check_folder(self.path)
         try:
-            p.mkdir(parents=True, exist_ok=True)
             fd = os.open(p / LOCK, os.O_RDWR | os.O_CREAT, 0o644)
         except OSError as exc:
-            raise OutputError(f"{p}: cannot create or write the folder ({exc.strerror}); fix: "
-                              "give a writable folder") from exc
+            raise OutputError(f"{p}: cannot write in the folder ({exc.strerror}); fix: give a "
+                              "writable folder") from exc
         try:
             fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
         except OSError as exc:
@@ -223,9 +238,6 @@ class OutputFolder:
         try:
             os.ftruncate(fd, 0)
             os.pwrite(fd, str(os.getpid()).encode(), 0)
-            probe = p / ".wheelrail-probe"
-            probe.write_bytes(b"0")
-            probe.unlink()
         except OSError as exc:
             os.close(fd)
             raise OutputError(f"{p}: cannot write in the folder ({exc.strerror}); fix: give a "

@@ -79,20 +79,23 @@ def _gap_carrying(series: dict) -> np.ndarray:
     return np.asarray(series["normal_force"]) > 0
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
-    p.add_argument("model", help="annotated MJCF file (docs/mjcf_annotations.md)")
+    from wheelrail_mj.cli import existing_file, finite, positive
+
+    p.add_argument("model", type=existing_file,
+                   help="annotated MJCF file (docs/mjcf_annotations.md)")
     p.add_argument("--track", default=None, help="track layout overriding the model's")
-    p.add_argument("--speed", type=float, default=None, help="forward speed [m/s]")
-    p.add_argument("--duration", type=float, default=2.0, help="simulated time [s]")
-    p.add_argument("--dt", type=float, default=1e-3, help="time step of equality/contact [s]")
+    p.add_argument("--speed", type=finite, default=None, help="forward speed [m/s]")
+    p.add_argument("--duration", type=positive, default=2.0, help="simulated time [s]")
+    p.add_argument("--dt", type=positive, default=1e-3, help="time step of equality/contact [s]")
     p.add_argument(
         "--dt-native",
-        type=float,
+        type=positive,
         default=DEFAULT_NATIVE_DT,
         help="time step of the native mode [s]",
     )
     p.add_argument(
         "--lateral",
-        type=float,
+        type=finite,
         default=1e-3,
         help="initial lateral offset [m] of the vehicle's root (the perturbation)",
     )
@@ -106,6 +109,8 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
         "--modes", default=",".join(MODES), help="comma-separated subset of " + ", ".join(MODES)
     )
     p.add_argument("--out", required=True, help="output folder")
+    p.add_argument("--overwrite", action="store_true",
+                   help="reuse an output folder of an earlier run, removing that run's files")
 
 
 # -- native mode ----------------------------------------------------------------------------------
@@ -503,7 +508,7 @@ def plot_series(series: dict[str, dict[str, Any]], path: Path, title: str = "") 
 
 
 def _simulation_series(path: Path, mode: str, args: argparse.Namespace) -> dict[str, Any]:
-    from wheelrail_mj.commands.run import _offset_lateral
+    from wheelrail_mj.commands.run import offset_lateral
     from wheelrail_mj.simulation import Simulation
 
     sim = Simulation(
@@ -515,7 +520,7 @@ def _simulation_series(path: Path, mode: str, args: argparse.Namespace) -> dict[
         on_lift=getattr(args, "on_lift", "stop"),
     )
     if args.lateral:
-        _offset_lateral(sim, args.lateral)
+        offset_lateral(sim, args.lateral)
     res = sim.run(args.duration, progress=False)
     info = res.info
     m = sim.model
@@ -635,11 +640,18 @@ def report_lines(scenario: dict, rows: dict, agree: dict, series: dict | None = 
 
 
 def run(args: argparse.Namespace) -> int:
+    from wheelrail_mj.results import OutputFolder
+
+    with OutputFolder(args.out, overwrite=args.overwrite) as folder:
+        return _run(args, folder)
+
+
+def _run(args: argparse.Namespace, folder) -> int:
     from wheelrail_mj.cli import CommandError
 
     path = Path(args.model)
     modes = [x.strip() for x in args.modes.split(",") if x.strip()]
-    out = Path(args.out)
+    out = folder.path
     try:
         scenario, series = compare_series(
             path,
@@ -674,5 +686,6 @@ def run(args: argparse.Namespace) -> int:
         f"![{fig.name}]({fig.name})",
     ]
     (out / "report.md").write_text("\n".join(lines) + "\n")
+    folder.register(fig, out / "compare.json", out / "report.md")
     print("\n".join(report_lines(scenario, rows, agree, series)))
     return 0

@@ -15,9 +15,11 @@ import numpy as np
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
+    from wheelrail_mj.cli import bounded
+
     p.add_argument("--delta-r", required=True, help="CSV with columns y_m, delta_r_m [m]")
     p.add_argument(
-        "--amplitudes", type=float, nargs="+", default=None,
+        "--amplitudes", type=bounded(1e-6, 0.05, "m"), nargs="+", default=None,
         help="amplitudes [m] (default 0.001 to 0.0075 in 0.0001 steps)",
     )
 
@@ -54,6 +56,10 @@ def read_delta_r(path: str | Path) -> tuple[np.ndarray, np.ndarray]:
                 f"{p}, line {n}: {line!r} is not two numbers in the columns y_m, delta_r_m"
             ) from None
     y, d = np.array(ys), np.array(ds)
+    bad = np.flatnonzero(~(np.isfinite(y) & np.isfinite(d)))
+    if bad.size:
+        raise CommandError(f"{p}: row {int(bad[0]) + 1} holds a non-finite value "
+                           f"({y[bad[0]]}, {d[bad[0]]}); fix: give finite numbers in metres")
     if y.size < 3:
         raise CommandError(f"{p}: {y.size} data rows; need at least 3")
     if np.nanmax(np.abs(y)) > 0.1:

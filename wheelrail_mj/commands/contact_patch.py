@@ -24,34 +24,50 @@ mz = G (ab)^1.5 (c23 eta - sqrt(ab) c33 phi). Radii: 'inf' for flat, negative fo
 a is the semi-axis in the rolling direction."""
 
 
+FN_MAX = 1e7  # [N] 50 times the heaviest wheel load (25 t axle: 123 kN): beyond is a unit slip
+R_WHEEL_MIN, R_WHEEL_MAX = 0.05, 5.0  # [m] rolling radius: a wheel is convex along the track
+MU_MAX = 2.0  # wheel/rail friction is 0.1-0.6; above 2 is no rail contact
+SWEEP_MAX = 100_000  # points of --sweep
+
+
 def add_arguments(p: argparse.ArgumentParser) -> None:
+    from wheelrail_mj.cli import bounded, finite, number, positive
     from wheelrail_mj.mechanics.laws import DEFAULT_LAW, LAWS
+
+    radius = number("a non-zero radius", lambda v: v != 0 and not math.isnan(v),
+                    "a radius in metres, negative for concave, 'inf' for flat")
+    poisson = number("a Poisson ratio in [0, 0.5)", lambda v: 0 <= v < 0.5,
+                     "a number from 0 to below 0.5 (steel 0.3)")
 
     p.formatter_class = argparse.RawDescriptionHelpFormatter
     # let negative numbers in scientific notation (-6.25e-4) through as values, not options
     p._negative_number_matcher = re.compile(r"^-(\d+\.?\d*|\.\d+)([eE][-+]?\d+)?$|^-inf$")
     p.epilog = SIGNS
-    p.add_argument("--fn", type=float, required=True, help="normal force N [N], ≥ 0")
-    p.add_argument("--r-wheel", type=float, help="wheel rolling radius [m]")
-    p.add_argument("--r-wheel-transverse", type=float, default=math.inf,
+    p.add_argument("--fn", type=bounded(0.0, FN_MAX, "N"), required=True,
+                   help="normal force N [N], ≥ 0")
+    p.add_argument("--r-wheel", type=bounded(R_WHEEL_MIN, R_WHEEL_MAX, "m"),
+                   help="wheel rolling radius [m]")
+    p.add_argument("--r-wheel-transverse", type=radius, default=math.inf,
                    help="wheel profile radius [m] (inf: flat; negative: concave)")
-    p.add_argument("--r-rail-transverse", type=float,
+    p.add_argument("--r-rail-transverse", type=radius,
                    help="rail profile radius [m] (UIC60 crown 0.3)")
-    p.add_argument("--r-rail-rolling", type=float, default=math.inf,
+    p.add_argument("--r-rail-rolling", type=radius, default=math.inf,
                    help="rail radius along the track [m] (inf: straight)")
-    p.add_argument("--a", type=float, help="semi-axis along the rolling direction [m] "
+    p.add_argument("--a", type=positive, help="semi-axis along the rolling direction [m] "
                    "(with --b, instead of the radii)")
-    p.add_argument("--b", type=float, help="lateral semi-axis [m]")
-    p.add_argument("--E", type=float, help="Young's modulus of both bodies [Pa] (2.1e11)")
-    p.add_argument("--G", type=float, help="shear modulus of both bodies [Pa] (instead of --E)")
-    p.add_argument("--nu", type=float, default=None, help="Poisson ratio of both bodies (0.3)")
-    p.add_argument("--E-wheel", type=float)
-    p.add_argument("--E-rail", type=float)
-    p.add_argument("--nu-wheel", type=float)
-    p.add_argument("--nu-rail", type=float)
-    p.add_argument("--creepage", type=float, nargs=3, default=(0.0, 0.0, 0.0),
+    p.add_argument("--b", type=positive, help="lateral semi-axis [m]")
+    p.add_argument("--E", type=positive, help="Young's modulus of both bodies [Pa] (2.1e11)")
+    p.add_argument("--G", type=positive,
+                   help="shear modulus of both bodies [Pa] (instead of --E)")
+    p.add_argument("--nu", type=poisson, default=None,
+                   help="Poisson ratio of both bodies (0.3)")
+    p.add_argument("--E-wheel", type=positive)
+    p.add_argument("--E-rail", type=positive)
+    p.add_argument("--nu-wheel", type=poisson)
+    p.add_argument("--nu-rail", type=poisson)
+    p.add_argument("--creepage", type=finite, nargs=3, default=(0.0, 0.0, 0.0),
                    metavar=("XI", "ETA", "PHI"), help="ξx [-], ξy [-], ξsp [1/m]")
-    p.add_argument("--mu", type=float, default=0.3, help="friction coefficient")
+    p.add_argument("--mu", type=bounded(0.0, MU_MAX), default=0.3, help="friction coefficient")
     p.add_argument("--law", choices=LAWS, default=DEFAULT_LAW)
     p.add_argument("--fastsim-bound", choices=("parabolic", "elliptic"), default="parabolic")
     p.add_argument("--sweep", nargs=4, metavar=("{xi,eta,phi}", "START", "STOP", "N"),
@@ -157,9 +173,12 @@ def run(args: argparse.Namespace) -> int:
         try:
             start_f, stop_f, count_i = float(start), float(stop), int(count)
         except ValueError as exc:
-            raise CommandError(f"--sweep START STOP N: {exc}") from exc
-        if count_i < 1:
-            raise CommandError("--sweep N must be ≥ 1")
+            raise CommandError(f"--sweep {which} {start} {stop} {count}: {exc}; fix: give "
+                               "two numbers and a whole number of points") from exc
+        if not (math.isfinite(start_f) and math.isfinite(stop_f)):
+            raise CommandError(f"--sweep START STOP {start} {stop}: give finite creepages")
+        if not 1 <= count_i <= SWEEP_MAX:
+            raise CommandError(f"--sweep N {count_i}: give 1 to {SWEEP_MAX} points")
         values = np.linspace(start_f, stop_f, count_i)
         cr = np.tile(np.asarray(args.creepage, dtype=float), (count_i, 1))
         cr[:, names.index(which)] = values

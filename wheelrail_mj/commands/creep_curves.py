@@ -13,18 +13,28 @@ from pathlib import Path
 
 import numpy as np
 
+FN_MAX = 1e7  # [N] 50 times the heaviest wheel load (25 t axle: 123 kN): beyond is a unit slip
+POINTS_MAX = 100_000  # per ramp: more says nothing the figure can show
+
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
+    from wheelrail_mj.cli import bounded, positive, positive_int, positive_or_inf
+
     p.add_argument("--out", default="renders/creep_curves", help="output folder")
-    p.add_argument("--fn", type=float, default=8.0e4, help="normal force [N]")
-    p.add_argument("--r-wheel", type=float, default=0.46, help="wheel rolling radius [m]")
-    p.add_argument("--r-rail-transverse", type=float, default=0.30, help="rail crown [m]")
-    p.add_argument("--mu", type=float, default=0.3)
-    p.add_argument("--speed", type=float, default=30.0,
+    p.add_argument("--fn", type=bounded(1e-9, FN_MAX, "N"), default=8.0e4,
+                   help="normal force [N]")
+    p.add_argument("--r-wheel", type=bounded(0.05, 5.0, "m"), default=0.46,
+                   help="wheel rolling radius [m]")
+    p.add_argument("--r-rail-transverse", type=positive_or_inf, default=0.30,
+                   help="rail crown [m]")
+    p.add_argument("--mu", type=bounded(1e-6, 2.0), default=0.3)
+    p.add_argument("--speed", type=positive, default=30.0,
                    help="forward speed [m/s] for Polach's falling friction")
-    p.add_argument("--xi-max", type=float, default=0.01, help="end of the ξx and ξy ramps")
-    p.add_argument("--phi-max", type=float, default=3.0, help="end of the spin ramp [1/m]")
-    p.add_argument("--points", type=int, default=201)
+    p.add_argument("--xi-max", type=bounded(1e-9, 1.0), default=0.01,
+                   help="end of the ξx and ξy ramps")
+    p.add_argument("--phi-max", type=bounded(1e-9, 1e3, "1/m"), default=3.0,
+                   help="end of the spin ramp [1/m]")
+    p.add_argument("--points", type=positive_int, default=201)
 
 
 def curves(args: argparse.Namespace) -> tuple[dict, list[dict]]:
@@ -33,8 +43,8 @@ def curves(args: argparse.Namespace) -> tuple[dict, list[dict]]:
     from wheelrail_mj.mechanics import LAWS, creep_forces, hertz_contact
     from wheelrail_mj.mechanics.polach import PolachParams
 
-    if not (args.fn > 0 and args.mu > 0 and args.points >= 2):
-        raise CommandError("--fn and --mu must be > 0 and --points ≥ 2")
+    if not (2 <= args.points <= POINTS_MAX):
+        raise CommandError(f"--points {args.points}: give 2 to {POINTS_MAX} points per ramp")
     E, nu = 2.1e11, 0.3
     G = E / (2 * (1 + nu))
     h = hertz_contact(np.array([args.fn]), 1 / args.r_wheel, 0.0, 1 / args.r_rail_transverse,
@@ -62,6 +72,9 @@ def curves(args: argparse.Namespace) -> tuple[dict, list[dict]]:
 
 
 def run(args: argparse.Namespace) -> int:
+    from wheelrail_mj.results import check_folder
+
+    check_folder(args.out)
     import matplotlib
 
     matplotlib.use("Agg")

@@ -54,13 +54,20 @@ VIDEO_NAME = "tramway2000_curve.mp4"
 BOGIES = ("front BAS 2000", "B4x4", "rear BAS 2000")
 
 
+RADIUS_MIN, RADIUS_MAX = 10.0, 1e5  # [m] tighter than any tram curve .. practically straight
+
+
 def add_arguments(p: argparse.ArgumentParser) -> None:
+    from wheelrail_mj.cli import bounded, positive
+
     p.add_argument("--out", default="renders/demo", help="output folder")
+    p.add_argument("--overwrite", action="store_true",
+                   help="reuse an output folder of an earlier run, removing that run's files")
     p.add_argument("--quick", action="store_true",
                    help="a short entry (seconds): checks the whole chain, not the experiment")
-    p.add_argument("--radius", type=float, default=DEFAULT_RADIUS,
+    p.add_argument("--radius", type=bounded(RADIUS_MIN, RADIUS_MAX, "m"), default=DEFAULT_RADIUS,
                    help="curve radius [m] (seed §1.4.4: a tight urban curve, 25-50 m)")
-    p.add_argument("--speed", type=float, default=DEFAULT_SPEED, help="[m/s]")
+    p.add_argument("--speed", type=positive, default=DEFAULT_SPEED, help="[m/s]")
     p.add_argument("--no-video", action="store_true", help="skip the mp4")
 
 
@@ -73,16 +80,17 @@ def layout_for(*, quick: bool, radius: float) -> tuple[str, tuple[float, float, 
 
 
 def run(args: argparse.Namespace) -> int:
-    from wheelrail_mj.cli import CommandError
+    from wheelrail_mj.results import OutputFolder
 
-    if not (args.radius > 0 and args.speed > 0):
-        raise CommandError(f"--radius {args.radius:g} --speed {args.speed:g}: give positive "
-                           "numbers [m], [m/s]")
+    with OutputFolder(args.out, overwrite=args.overwrite) as folder:
+        return _run(args, folder)
+
+
+def _run(args: argparse.Namespace, folder) -> int:
     from wheelrail_mj.analysis.experiments import TRAMWAY, curve_entry
     from wheelrail_mj.results import Results
 
-    out = Path(args.out)
-    out.mkdir(parents=True, exist_ok=True)
+    out = folder.path
     layout, segs = layout_for(quick=args.quick, radius=args.radius)
     timings: dict[str, float] = {}
     t0 = time.perf_counter()
@@ -121,6 +129,7 @@ def run(args: argparse.Namespace) -> int:
         "timings": timings,
     }
     summary_path.write_text(json.dumps(summary, indent=2))
+    folder.register(*[f for f in [*files, video] if f is not None])
 
     print((out / "attack_angles.md").read_text())
     for f in [*files, video]:

@@ -66,6 +66,9 @@ def _check(args: argparse.Namespace) -> None:
         raise CommandError(f"--yaw {yaw!r}: the wheelset yaw is in radians, |yaw| ≤ 0.1")
     if args.smooth is not None and not (math.isfinite(args.smooth) and args.smooth > 0):
         raise CommandError(f"--smooth {args.smooth!r}: a noise standard deviation > 0 [m]")
+    from wheelrail_mj.results import check_folder
+
+    check_folder(args.out)
 
 
 def _load(args: argparse.Namespace):

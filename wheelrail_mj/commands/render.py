@@ -19,14 +19,17 @@ import numpy as np
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
-    p.add_argument("model", help="annotated MJCF file (docs/mjcf_annotations.md)")
+    from wheelrail_mj.cli import existing_file, finite, positive, positive_int
+
+    p.add_argument("model", type=existing_file,
+                   help="annotated MJCF file (docs/mjcf_annotations.md)")
     p.add_argument("--track", default=None, help="track layout overriding the model's")
-    p.add_argument("--speed", type=float, default=None, help="forward speed [m/s]")
-    p.add_argument("--duration", type=float, default=3.0, help="simulated time [s]")
-    p.add_argument("--dt", type=float, default=1e-3, help="time step [s]")
-    p.add_argument("--fps", type=float, default=30.0, help="video frame rate [1/s]")
-    p.add_argument("--width", type=int, default=640, help="[pixels]")
-    p.add_argument("--height", type=int, default=480, help="[pixels]")
+    p.add_argument("--speed", type=finite, default=None, help="forward speed [m/s]")
+    p.add_argument("--duration", type=positive, default=3.0, help="simulated time [s]")
+    p.add_argument("--dt", type=positive, default=1e-3, help="time step [s]")
+    p.add_argument("--fps", type=positive, default=30.0, help="video frame rate [1/s]")
+    p.add_argument("--width", type=positive_int, default=640, help="[pixels]")
+    p.add_argument("--height", type=positive_int, default=480, help="[pixels]")
     p.add_argument("--camera", default=None,
                    help="a camera of the model (default: one following the vehicle)")
     p.add_argument("--follow", default=None,
@@ -36,7 +39,10 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--kinematic", action="store_true",
                    help="no dynamics: move the vehicle rigidly along the track (preview)")
     p.add_argument("--on-lift", choices=("stop", "release"), default="release")
-    p.add_argument("--out", required=True, help="video file (.mp4, .gif, or .png: last frame)")
+    p.add_argument("--out", required=True, help="video file (.mp4, .gif, or .png: last frame); "
+                   "the run's results go to the folder of the same name without the suffix")
+    p.add_argument("--overwrite", action="store_true",
+                   help="replace an existing video and an earlier run's results folder")
 
 
 def _world_forces(sc) -> np.ndarray:
@@ -47,16 +53,17 @@ def _world_forces(sc) -> np.ndarray:
 
 def run(args: argparse.Namespace) -> int:
     from wheelrail_mj.cli import CommandError
-    from wheelrail_mj.render import Overlay, RenderError, RenderUnavailable, VideoRecorder
+    from wheelrail_mj.render import RenderError, RenderUnavailable
 
     path = Path(args.model)
-    if not path.is_file():
-        raise CommandError(f"{path}: no such MJCF file")
     out = Path(args.out)
     if out.suffix.lower() not in (".mp4", ".gif", ".png"):
         raise CommandError(f"--out {out}: give a .mp4, .gif or .png file")
-    if not (args.fps > 0 and args.dt > 0 and args.duration >= 0):
-        raise CommandError("--fps, --dt must be > 0 and --duration >= 0")
+    if out.is_dir():
+        raise CommandError(f"--out {out}: is a folder; fix: give a video file path")
+    if out.exists() and not args.overwrite:
+        raise CommandError(f"--out {out}: the file exists; fix: give another path or add "
+                           "--overwrite")
 
     if args.kinematic:
         from wheelrail_mj.mjcf import load_vehicle
@@ -76,6 +83,15 @@ def run(args: argparse.Namespace) -> int:
         print(f"{out}: {len(t)} frames, kinematic preview at {speed:g} m/s")
         return 0
 
+    from wheelrail_mj.results import OutputFolder
+
+    with OutputFolder(out.with_suffix(""), overwrite=args.overwrite) as folder:
+        return _simulate(args, path, out, folder)
+
+
+def _simulate(args: argparse.Namespace, path: Path, out: Path, folder) -> int:
+    from wheelrail_mj.cli import CommandError
+    from wheelrail_mj.render import Overlay, RenderError, RenderUnavailable, VideoRecorder
     from wheelrail_mj.simulation import Simulation
     from wheelrail_mj.solver import DivergenceError
 
@@ -107,9 +123,9 @@ def run(args: argparse.Namespace) -> int:
         rec.add_frame(s.data, ov)
 
     sim.callbacks.append(grab)
-    results_dir = out.with_suffix("")
+    results_dir = folder.path
     try:
-        res = sim.run(args.duration, progress=True, out=results_dir)
+        res = sim.run(args.duration, progress=True, out=folder)
     except DivergenceError as exc:
         raise CommandError(f"{exc} (results so far in {results_dir})") from exc
     finally:

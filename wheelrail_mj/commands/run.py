@@ -1,7 +1,8 @@
 """``wheelrail run MODEL.xml``: simulate an annotated MJCF vehicle on its track.
 
-Writes ``OUT/results.npz`` (per-wheel time series, see wheelrail_mj/results.py FIELD_DOC),
-``OUT/summary.json`` (model, options, events, wall time, real-time factor) and the first plots
+Writes ``OUT/records.bin`` + ``OUT/records.json`` (per-wheel time series streamed during the
+run, see wheelrail_mj/results.py FIELD_DOC; ``Results.load(OUT)``), ``OUT/summary.json``
+(model, options, events, wall time, real-time factor, complete or not and why) and the first plots
 (lateral displacement and attack angle vs distance, normal forces vs time). ``--video`` films the
 run offscreen into ``OUT/run.mp4`` (wheelrail_mj.render: camera following the vehicle, the track
 drawn); without OpenGL the results are written all the same and the command says why.
@@ -15,15 +16,19 @@ from pathlib import Path
 
 VIDEO_FPS = 30.0  # [1/s] default frame rate of --video
 VIDEO_NAME = "run.mp4"
+MAX_LATERAL = 0.05  # [m] an initial offset beyond the flangeway clearance (~±8 mm) by far
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
-    p.add_argument("model", help="annotated MJCF file (docs/mjcf_annotations.md)")
+    from wheelrail_mj.cli import existing_file, finite, positive, positive_int
+
+    p.add_argument("model", type=existing_file,
+                   help="annotated MJCF file (docs/mjcf_annotations.md)")
     p.add_argument("--track", default=None, help="track layout overriding the model's, e.g. "
                    "\"straight L=50; transition L=40 R=300 cant=0.1; curve L=200 R=300 cant=0.1\"")
-    p.add_argument("--speed", type=float, default=None, help="forward speed [m/s]")
-    p.add_argument("--duration", type=float, default=2.0, help="simulated time [s]")
-    p.add_argument("--dt", type=float, default=1e-3, help="time step [s]")
+    p.add_argument("--speed", type=finite, default=None, help="forward speed [m/s]")
+    p.add_argument("--duration", type=positive, default=2.0, help="simulated time [s]")
+    p.add_argument("--dt", type=positive, default=1e-3, help="time step [s]")
     p.add_argument("--normal", choices=("equality", "contact"), default="equality",
                    help="normal contact: custom equality loop, or injected MuJoCo contacts")
     p.add_argument("--law", default="shen-hedrick-elkins", help="creep law")
@@ -34,48 +39,64 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--no-jump-correction", action="store_true",
                    help="leave the impulse of contact-point jumps within a step uncorrected "
                         "(wheelrail_mj/contact_jump.py; for time-step studies)")
-    p.add_argument("--lateral", type=float, default=0.0,
-                   help="initial lateral offset [m] of the vehicle's root (a perturbation)")
-    p.add_argument("--record-every", type=int, default=1)
-    p.add_argument("--out", required=True, help="output folder")
+    p.add_argument("--lateral", type=finite, default=0.0,
+                   help="initial lateral offset [m] of the vehicle's root (a perturbation; "
+                        "settling keeps it and the driven frame exactly)")
+    p.add_argument("--record-every", type=positive_int, default=1)
+    p.add_argument("--out", required=True, help="output folder (checked and locked before the "
+                   "run; refused if it holds an earlier run unless --overwrite)")
+    p.add_argument("--overwrite", action="store_true",
+                   help="reuse an output folder of an earlier run, removing that run's files")
     p.add_argument("--no-plots", action="store_true")
     p.add_argument("--video", action="store_true",
                    help="film the run offscreen into OUT/run.mp4 (EGL or OSMesa)")
-    p.add_argument("--fps", type=float, default=VIDEO_FPS, help="--video frame rate [1/s]")
+    p.add_argument("--fps", type=positive, default=VIDEO_FPS, help="--video frame rate [1/s]")
 
 
 def run(args: argparse.Namespace) -> int:
     from wheelrail_mj.cli import CommandError
+    from wheelrail_mj.mechanics import LAWS
+    from wheelrail_mj.results import OutputFolder
+
+    path = Path(args.model)
+    if args.law not in LAWS:
+        raise CommandError(f"--law {args.law!r}: choose one of {', '.join(LAWS)}")
+    if abs(args.lateral) > MAX_LATERAL:
+        raise CommandError(f"--lateral {args.lateral:g}: beyond ±{MAX_LATERAL:g} m the wheels "
+                           "are off their rails; fix: give an offset in metres, e.g. 0.003")
+    with OutputFolder(args.out, overwrite=args.overwrite) as out:
+        return _run(args, path, out)
+
+
+def _run(args: argparse.Namespace, path: Path, folder) -> int:
+    from wheelrail_mj.cli import CommandError
     from wheelrail_mj.simulation import Simulation
     from wheelrail_mj.solver import DivergenceError
 
-    path = Path(args.model)
-    if not path.is_file():
-        raise CommandError(f"{path}: no such MJCF file")
-    from wheelrail_mj.mechanics import LAWS
-
-    if args.law not in LAWS:
-        raise CommandError(f"--law {args.law!r}: choose one of {', '.join(LAWS)}")
+    out = folder.path
     sim = Simulation(path, layout=args.track, speed=args.speed, dt=args.dt, normal=args.normal,
                      creep_law=args.law, implicit_creep=not args.explicit_creep,
                      on_lift=args.on_lift, record_every=args.record_every,
                      two_point=not getattr(args, "single_point", False),
                      jump_correction=not getattr(args, "no_jump_correction", False))
     if args.lateral:
-        _offset_lateral(sim, args.lateral)
-    out = Path(args.out)
+        offset_lateral(sim, args.lateral)
+    check = sim.time_step_check()
+    if check:
+        print(f"wheelrail run: warning: {check}", file=sys.stderr)
     rec, video_error = (_video_recorder(sim, args) if args.video else (None, None))
     try:
-        res = sim.run(args.duration, progress=True, out=out)
+        res = sim.run(args.duration, progress=True, out=folder)
     except DivergenceError as exc:
-        raise CommandError(f"{exc} (results so far in {out})") from exc
+        raise CommandError(f"{exc} (results so far, marked incomplete, in {out})") from exc
     finally:
         if rec is not None:
             if rec.frames:
                 rec.write(out / VIDEO_NAME)
+                folder.register(out / VIDEO_NAME)
             rec.close()
     if not args.no_plots:
-        plot_results(res, out)
+        folder.register(*plot_results(res, out))
     info = res.info
     print(f"{path}: {info['steps']} steps, {info['sim_time_s']:.3f} s simulated in "
           f"{info['wall_time_s']:.1f} s (real-time factor {info['real_time_factor']:.3g}); "
@@ -116,21 +137,28 @@ def _video_recorder(sim, args: argparse.Namespace):
     return rec, None
 
 
-def _offset_lateral(sim, dy: float) -> None:
-    """Shift the first lateral (world-y) slide or free joint of the vehicle, then settle."""
+def offset_lateral(sim, dy: float) -> None:
+    """Shift the vehicle's first free lateral coordinate (a free joint's world y, else the first
+    world-y slide that is not prescribed) by ``dy`` [m], then settle with that coordinate and
+    the prescribed ones held: the initial condition is exactly the one asked for."""
     import mujoco
 
     m = sim.model
+    held = set(sim.prescribed_dofs())
     for j in range(m.njnt):
-        adr = m.jnt_qposadr[j]
-        if m.jnt_type[j] == mujoco.mjtJoint.mjJNT_FREE:
+        adr, dof = m.jnt_qposadr[j], m.jnt_dofadr[j]
+        if m.jnt_type[j] == mujoco.mjtJoint.mjJNT_FREE and dof + 1 not in held:
             sim.data.qpos[adr + 1] += dy
-            break
+            sim.settle(hold=[dof + 1])
+            return
         if (m.jnt_type[j] == mujoco.mjtJoint.mjJNT_SLIDE and abs(m.jnt_axis[j][1]) > 0.999
-                and m.dof_armature[m.jnt_dofadr[j]] < 1e6):  # not a prescribed drive joint
+                and dof not in held):
             sim.data.qpos[adr] += dy
-            break
-    sim.settle()
+            sim.settle(hold=[dof])
+            return
+    raise ValueError(f"--lateral {dy:g}: {getattr(sim.vehicle, 'path', 'the model')} has no "
+                     "free lateral coordinate (a free joint or a y slide that is not driven); "
+                     "fix: run without --lateral")
 
 
 def plot_results(res, out: Path) -> list[Path]:

@@ -21,11 +21,15 @@ TRACK_REFRESH = 0.5  # [s] wall time between redraws of the track geoms
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
-    p.add_argument("model", help="annotated MJCF file (docs/mjcf_annotations.md)")
+    from wheelrail_mj.cli import existing_file, finite, positive, positive_or_inf
+
+    p.add_argument("model", type=existing_file,
+                   help="annotated MJCF file (docs/mjcf_annotations.md)")
     p.add_argument("--track", default=None, help="track layout overriding the model's")
-    p.add_argument("--speed", type=float, default=None, help="forward speed [m/s]")
-    p.add_argument("--dt", type=float, default=1e-3, help="time step [s]")
-    p.add_argument("--duration", type=float, default=float("inf"), help="simulated time [s]")
+    p.add_argument("--speed", type=finite, default=None, help="forward speed [m/s]")
+    p.add_argument("--dt", type=positive, default=1e-3, help="time step [s]")
+    p.add_argument("--duration", type=positive_or_inf, default=float("inf"),
+                   help="simulated time [s]")
     p.add_argument("--on-lift", choices=("stop", "release"), default="release")
 
 
