@@ -31,7 +31,12 @@ def read_delta_r(path: str | Path) -> tuple[np.ndarray, np.ndarray]:
     p = Path(path)
     if not p.is_file():
         raise CommandError(f"--delta-r {str(path)!r}: no such file")
-    lines = p.read_text().splitlines()
+    try:
+        lines = p.read_text(encoding="utf-8-sig").splitlines()  # a byte-order mark is text
+    except UnicodeDecodeError as exc:
+        raise CommandError(f"{p}: not a text CSV (byte {exc.start} is not UTF-8, a binary "
+                           "file?); fix: give a text file with the columns y_m, delta_r_m"
+                           ) from None
     if not lines:
         raise CommandError(f"{p}: the file is empty; expected a header 'y_m,delta_r_m' and rows")
     header = [h.strip() for h in lines[0].split(",")]
