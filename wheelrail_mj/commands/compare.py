@@ -642,7 +642,7 @@ def report_lines(scenario: dict, rows: dict, agree: dict, series: dict | None = 
 def run(args: argparse.Namespace) -> int:
     from wheelrail_mj.results import OutputFolder
 
-    with OutputFolder(args.out, overwrite=args.overwrite) as folder:
+    with OutputFolder(args.out, overwrite=getattr(args, "overwrite", False)) as folder:
         return _run(args, folder)
 
 

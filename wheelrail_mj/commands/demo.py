@@ -82,7 +82,7 @@ def layout_for(*, quick: bool, radius: float) -> tuple[str, tuple[float, float, 
 def run(args: argparse.Namespace) -> int:
     from wheelrail_mj.results import OutputFolder
 
-    with OutputFolder(args.out, overwrite=args.overwrite) as folder:
+    with OutputFolder(args.out, overwrite=getattr(args, "overwrite", False)) as folder:
         return _run(args, folder)
 
 

@@ -61,7 +61,8 @@ def run(args: argparse.Namespace) -> int:
         raise CommandError(f"--out {out}: give a .mp4, .gif or .png file")
     if out.is_dir():
         raise CommandError(f"--out {out}: is a folder; fix: give a video file path")
-    if out.exists() and not args.overwrite:
+    overwrite = bool(getattr(args, "overwrite", False))
+    if out.exists() and not overwrite:
         raise CommandError(f"--out {out}: the file exists; fix: give another path or add "
                            "--overwrite")
 
@@ -85,7 +86,7 @@ def run(args: argparse.Namespace) -> int:
 
     from wheelrail_mj.results import OutputFolder
 
-    with OutputFolder(out.with_suffix(""), overwrite=args.overwrite) as folder:
+    with OutputFolder(out.with_suffix(""), overwrite=overwrite) as folder:
         return _simulate(args, path, out, folder)
 
 

@@ -64,7 +64,7 @@ def run(args: argparse.Namespace) -> int:
     if abs(args.lateral) > MAX_LATERAL:
         raise CommandError(f"--lateral {args.lateral:g}: beyond ±{MAX_LATERAL:g} m the wheels "
                            "are off their rails; fix: give an offset in metres, e.g. 0.003")
-    with OutputFolder(args.out, overwrite=args.overwrite) as out:
+    with OutputFolder(args.out, overwrite=getattr(args, "overwrite", False)) as out:
         return _run(args, path, out)
 
 
