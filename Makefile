@@ -13,7 +13,7 @@ $(STAMP): pyproject.toml
 	touch $(STAMP)
 
 demo: $(STAMP)
-	$(BIN)/wheelrail demo --out renders/demo
+	$(BIN)/wheelrail demo --out renders/demo --overwrite
 
 test: $(STAMP)
 	$(BIN)/ruff check wheelrail_mj tests benchmarks callbacks

@@ -164,9 +164,10 @@ def test_nan_initial_state_is_refused_before_work():
     assert sim._steps == 0
 
 
-def test_mujoco_reset_is_a_divergence(tmp_path):
+def test_mujoco_reset_is_a_divergence(tmp_path, monkeypatch):
     """A huge (finite) coordinate makes MuJoCo reset the state to qpos0 (mjWARN_BADQPOS) and
     carry on; the run must end there as a divergence naming dt, its rows kept."""
+    monkeypatch.chdir(tmp_path)  # MuJoCo writes its warning to MUJOCO_LOG.TXT in the cwd
     from wheelrail_mj.simulation import Simulation
     from wheelrail_mj.solver import DivergenceError
 
@@ -176,8 +177,8 @@ def test_mujoco_reset_is_a_divergence(tmp_path):
 
     sim = Simulation(SUSPENDED, speed=20.0, callbacks=[blow_up])
     with pytest.raises(DivergenceError, match=r"reset the state \(dt = 0.001 s\)"):
-        sim.run(0.2, progress=False, out=tmp_path)
-    r = Results.load(tmp_path)
+        sim.run(0.2, progress=False, out=tmp_path / "run")
+    r = Results.load(tmp_path / "run")
     assert r.info["status"] == "diverged" and not r.info["complete"]
     assert 20 <= len(r.time) <= 23
 

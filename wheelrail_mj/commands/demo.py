@@ -6,7 +6,7 @@ transition and a tight urban curve (R = 30 m by default). Everything is a real s
 wheel/rail layer (per-wheel contact geometry, Kalker creep, flange contact, the normal equality
 constraint). Written under ``--out`` (default ``renders/demo``):
 
-* ``results.npz``, ``summary.json``   the run (``wheelrail run`` format), the summary with the
+* ``records.bin``, ``summary.json``   the run (``wheelrail run`` format), the summary with the
   attack-angle table, the layout and the wall time of each phase under ``"demo"``
 * ``attack_angles.png``   fig. 1.18: attack angle of every wheel vs its distance along the
   track, B4×4 wheels against BAS 2000 wheels on the same scale

@@ -1,7 +1,7 @@
 """``wheelrail render MODEL.xml --out renders/NAME.mp4``: simulate and film a vehicle offscreen.
 
 The run is the wheel/rail simulation of ``wheelrail run`` (its results go to ``renders/NAME/``:
-results.npz, summary.json); every ``1 / (fps dt)`` steps a frame is rendered with a camera
+records.bin, summary.json); every ``1 / (fps dt)`` steps a frame is rendered with a camera
 following the vehicle along the track, the track drawn from its layout, and (``--overlays``) the
 contact points and the wheel/rail forces. ``--kinematic`` skips the dynamics and moves the
 vehicle rigidly along the track (a preview). Without OpenGL the run still writes its results,
