@@ -271,6 +271,9 @@ def test_records_stream_through_a_fixed_buffer(tmp_path):
     run; a row torn by a kill (a partial write) is ignored by the reader."""
     n, nq, nv = 2, 8, 8
     rec = Recorder(n, nq, nv, ["L", "R"], tmp_path, chunk_rows=7)
+    rec.flush([], {})  # before the first record (a run stopped at t = 0): empty series
+    assert Results.load(tmp_path).creepage.shape == (0, n, 3)
+    assert Recorder(n, nq, nv, ["L", "R"]).results([], {}).qpos.shape == (0, nq)
     rng = np.random.default_rng(13)
     rows = []
     for k in range(50):

@@ -107,6 +107,8 @@ def _views(buf: np.ndarray, cols: dict[str, tuple[int, tuple[int, ...]]], rows: 
            ) -> dict[str, np.ndarray]:
     """Per-field views ``(rows, *shape)`` into a ``(rows, width)`` row-major float64 block."""
     width = buf.shape[1] if buf.ndim == 2 else 0
+    if rows == 0:  # a run stopped before its first record
+        return {key: np.empty((0, *shape)) for key, (_, shape) in cols.items()}
     out = {}
     for key, (off, shape) in cols.items():
         inner = []
