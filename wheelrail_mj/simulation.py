@@ -443,7 +443,8 @@ class Simulation:
         previous = {}
         if threading.current_thread() is threading.main_thread():
             for sig in (signal.SIGINT, signal.SIGTERM):
-                previous[sig] = signal.signal(sig, _on_signal)
+                if signal.getsignal(sig) is not signal.SIG_IGN:  # nohup and the like: kept
+                    previous[sig] = signal.signal(sig, _on_signal)
         warn = [d.warning[int(w)] for w in _RESET_WARNINGS]
         warned = sum(w.number for w in warn)
         start = time.perf_counter()
