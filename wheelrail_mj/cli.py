@@ -173,6 +173,8 @@ def _terminate_as_interrupt() -> object | None:
         raise _Terminated("interrupted by SIGTERM")
 
     try:
+        if signal.getsignal(signal.SIGTERM) is signal.SIG_IGN:
+            return None
         return signal.signal(signal.SIGTERM, on_term)
     except ValueError:  # not the main thread
         return None
