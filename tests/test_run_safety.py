@@ -265,6 +265,31 @@ def test_full_disk_leaves_no_temporary_file(tmp_path, monkeypatch):
     assert len(r.time) == 7 and r.info["records"] == 6
 
 
+def test_disk_full_during_a_run_is_one_line_and_keeps_the_rows(tmp_path, monkeypatch, capsys):
+    """The disk fills up at the third flush of ``wheelrail run``: the run stops, the command
+    says so in one line (status 1, no traceback), the rows flushed before stay readable."""
+    import wheelrail_mj.simulation as simulation
+
+    monkeypatch.setattr(simulation, "FLUSH_SECONDS", 0.0)  # a flush after every step
+    real, calls = os.fsync, {"n": 0}
+
+    def fsync(fd):
+        calls["n"] += 1
+        if calls["n"] > 4:  # records.json, one flush (records, summary), records: then full
+            raise OSError(28, "No space left on device")
+        real(fd)
+
+    monkeypatch.setattr(results_mod.os, "fsync", fsync)
+    out = tmp_path / "run"
+    rc = main(["run", str(SUSPENDED), "--duration", "0.5", "--no-plots", "--out", str(out)])
+    err = capsys.readouterr().err
+    assert rc == 1 and "Traceback" not in err
+    assert len(err.strip().splitlines()) == 1 and "No space left" in err
+    r = Results.load(out)
+    assert len(r.time) >= 2 and r.info["complete"] is False
+    assert not list(out.glob("*.tmp"))
+
+
 # ------------------------------------------------------------------ streaming
 def test_records_stream_through_a_fixed_buffer(tmp_path):
     """Rows round-trip exactly across chunk boundaries; the buffer does not grow with the

@@ -471,7 +471,9 @@ class Simulation:
                     last_print = now
                     shown = True
         except DivergenceError as exc:
-            self._end(start, wall0, "diverged", f"diverged: {exc}")
+            check = self.time_step_check()
+            self._end(start, wall0, "diverged",
+                      f"diverged: {exc}" + (f" ({check})" if check else ""))
             raise
         except KeyboardInterrupt:
             self._end(start, wall0, "interrupted", "interrupted")
