@@ -61,7 +61,7 @@ def test_interrupts_at_random_instants_keep_the_records():
                 continue
             except RunInterrupted as exc:
                 r = Results.load(folder)
-                out.append([exc.exit_status, len(r.time), sim._steps, r.info["status"],
+                out.append([exc.exit_status, len(r.time), r.info["steps"], r.info["status"],
                             r.info["complete"], r.info["incomplete_reason"],
                             bool(r.normal_force.size and (r.normal_force > 0).all())])
             import shutil; shutil.rmtree(folder)
@@ -161,7 +161,7 @@ def test_nan_initial_state_is_refused_before_work():
     sim.data.qpos[3] = np.nan
     with pytest.raises(ValueError, match="qpos is not finite at index 3"):
         sim.run(0.1, progress=False)
-    assert sim._steps == 0
+    assert sim.info()["steps"] == 0
 
 
 def test_mujoco_reset_is_a_divergence(tmp_path, monkeypatch):
@@ -266,7 +266,7 @@ def test_full_disk_leaves_no_temporary_file(tmp_path, monkeypatch):
 
 
 def test_disk_full_during_a_run_is_one_line_and_keeps_the_rows(tmp_path, monkeypatch, capsys):
-    """The disk fills up at the third flush of ``wheelrail run``: the run stops, the command
+    """The disk fills up at the second flush of ``wheelrail run``: the run stops, the command
     says so in one line (status 1, no traceback), the rows flushed before stay readable."""
     import wheelrail_mj.simulation as simulation
 
@@ -306,7 +306,7 @@ def test_records_stream_through_a_fixed_buffer(tmp_path):
                "normal_force": rng.normal(size=n)}
         rec.append(row)
         rows.append(row)
-        assert rec._buf.shape[0] == 7
+        assert rec.views["time"].shape[0] == 7  # the buffer, not the run
     rec.flush([], {})
     r = Results.load(tmp_path)
     assert len(r.time) == 50

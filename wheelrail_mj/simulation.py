@@ -329,13 +329,16 @@ class Simulation:
         o = dataclasses.asdict(self.options)
         sim_time = float(self.data.time)
         status = self._status
-        reasons = {
-            "running": f"the run was in progress at this flush (t = {sim_time:.6g} s of "
-                       f"{self._t_end:.6g} s); if no later flush replaced this file, the "
-                       "process was killed",
-            "not started": "run() was not called",
-        }
-        reason = None if status == "complete" else reasons.get(status, self.stopped)
+        if status == "complete":
+            reason = None
+        elif status == "running":
+            reason = (f"the run was in progress at this flush (t = {sim_time:.6g} s of "
+                      f"{self._t_end:.6g} s); if no later flush replaced this file, the "
+                      "process was killed")
+        elif status == "not started":
+            reason = "run() was not called"
+        else:
+            reason = self.stopped
         return {
             "model": str(getattr(self.vehicle, "path", "")),
             "wheels": list(self.vehicle.names),
