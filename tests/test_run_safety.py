@@ -36,11 +36,14 @@ def _python(code: str, timeout: float = 120.0) -> subprocess.CompletedProcess:
 
 # ------------------------------------------------------------------ item 1: signals
 def test_interrupts_at_random_instants_keep_the_records():
-    """16 runs, each hit by SIGINT or SIGTERM at a random instant of its stepping (mostly inside
-    the compiled solve, which takes most of a step): every run ends between steps with
-    RunInterrupted, its folder holds the whole rows recorded up to the stop (one per step),
-    summary.json says interrupted, incomplete, by which signal. Before the flag-only handlers,
-    2 of 24 interrupts surfaced as SystemError from the compiled call and lost the run."""
+    """16 runs, each hit by SIGINT or SIGTERM at a random instant of its stepping: every run
+    ends between steps with RunInterrupted, its folder holds the whole rows recorded up to the
+    stop (one per step), summary.json says interrupted, incomplete, by which signal. Where such
+    interrupts land (measured over 40 with a probe in the handler): 7 inside the compiled
+    ``solve_common``'s call back into Python (numba's ``_numba_unpickle``, the path of the
+    issue's SystemError), most others just after another compiled kernel or MuJoCo call; so 16
+    miss that path with probability 0.83^16 = 5 %. Before the flag-only handlers, 2 of 24
+    interrupts surfaced as SystemError from the compiled call and lost the run."""
     proc = _python(f"""
         import os, random, signal, threading, json, tempfile
         from wheelrail_mj.simulation import Simulation, RunInterrupted
