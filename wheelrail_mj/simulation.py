@@ -370,12 +370,15 @@ class Simulation:
     def time_step_check(self) -> str | None:
         """Why the time step is too large for the speed, or None.
 
-        Criterion: a wheelset's creep-free kinematic (Klingel) oscillation has the wavelength
-        ``L = 2π √(r0 e / tan γe)`` (wheelrail_mj/conicity.py); the explicit coupling of lateral
-        and yaw motion through the creepages (1.27-1.29) needs the step's travel ``V dt`` to
-        resolve it with at least :data:`STEPS_PER_WAVELENGTH` steps, at the largest equivalent
-        conicity :data:`TAN_GAMMA_E_MAX` of worn wheels. ``e`` is the mean half distance of the
-        wheels' design positions, ``r0`` their mean tape-circle radius.
+        Criterion: the step's travel ``V dt`` must resolve a wheelset's creep-free kinematic
+        (Klingel) oscillation, of wavelength ``L = 2π √(r0 e / tan γe)`` (wheelrail_mj/
+        conicity.py), with at least :data:`STEPS_PER_WAVELENGTH` steps, at an equivalent
+        conicity :data:`TAN_GAMMA_E_MAX` above that of new profiles. ``e`` is the mean half
+        distance of the wheels' design positions, ``r0`` their mean tape-circle radius. The
+        lateral-yaw motion is what a too coarse step fails on first (a run at 60 m/s and 1 ms
+        completes, at 20 ms it lifts a wheel; at 40 m/s 20 ms completes: the limit scales with
+        V dt); the threshold is the measured one given with the constants, not a proof of
+        stability for every vehicle.
         """
         h, V = float(self.model.opt.timestep), abs(float(self.speed))
         e = float(np.mean(np.abs(self._nominal_y)))
@@ -424,9 +427,14 @@ class Simulation:
         if self._recorder is None:
             if out is not None:
                 folder = OutputFolder.claim(out, overwrite=overwrite)
-            self._recorder = Recorder(self.solver.n, self.model.nq, self.model.nv,
-                                      list(self.vehicle.names),
-                                      folder.path if folder is not None else None)
+            try:
+                self._recorder = Recorder(self.solver.n, self.model.nq, self.model.nv,
+                                          list(self.vehicle.names),
+                                          folder.path if folder is not None else None)
+            except OSError:
+                if folder is not None:
+                    folder.close()
+                raise
         elif out is not None:
             given = out.path if isinstance(out, OutputFolder) else Path(out)
             if (self._recorder.folder is None
