@@ -156,3 +156,20 @@ def test_the_vehicle_files_load_in_plain_mujoco_too(tmp_path):
             mujoco.MjModel.from_xml_path(os.path.relpath(v, tmp_path))
     finally:
         os.chdir(here)
+
+
+def test_run_summary_records_the_profile_findings(tmp_path):
+    from wheelrail_mj.simulation import Simulation
+
+    _spiked_wheel(tmp_path / "w.csv")
+    p = tmp_path / "v.xml"
+    p.write_text(_vehicle_xml(
+        [("L", "site=L_site body=axle side=left profile=w.csv r0=0.425"),
+         ("R", "site=R_site body=axle side=right profile=w.csv r0=0.425")],
+    ))
+    with pytest.warns(ProfileQualityWarning):
+        v = load_vehicle(p)
+    info = Simulation(v, settle=False).info()
+    # the wheel file's one spike, as the loader found it (recorded once for both wheels)
+    assert [f["kind"] for f in info["profile_findings"]] == ["spike"]
+    assert info["profile_findings"][0]["path"].endswith("w.csv")

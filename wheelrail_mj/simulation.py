@@ -342,6 +342,8 @@ class Simulation:
         return {
             "model": str(getattr(self.vehicle, "path", "")),
             "wheels": list(self.vehicle.names),
+            "profile_findings": [f.as_dict()
+                                 for f in getattr(self.vehicle, "profile_findings", ())],
             "options": {**o, "dt": self.model.opt.timestep, "speed": self.speed,
                         "record_every": self.record_every,
                         "integrator": int(self.model.opt.integrator)},
