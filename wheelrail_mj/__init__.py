@@ -3,6 +3,28 @@
 Profiled wheel/rail contact after Samin & Fisette (2007): per-wheel contact geometry, Kalker creep
 forces, flange contact, and the normal contact as an equality constraint solved in a custom loop
 coupled to MuJoCo's constraint solver. Conventions (frames, units, signs): docs/conventions.md.
+
+``attach(model, data, vehicle)`` runs the layer inside a plain ``mujoco.mj_step`` loop
+(:mod:`wheelrail_mj.plugin`); ``Simulation`` (:mod:`wheelrail_mj.simulation`) adds recording.
 """
 
+from __future__ import annotations
+
+from typing import Any
+
 __version__ = "0.1.0"
+__all__ = ["attach", "load_vehicle"]
+
+
+def __getattr__(name: str) -> Any:
+    # imported on first use: `import wheelrail_mj.profiles` (say) stays free of MuJoCo's
+    # solver modules and their compiled kernels
+    if name == "attach":
+        from wheelrail_mj.plugin import attach
+
+        return attach
+    if name == "load_vehicle":
+        from wheelrail_mj.mjcf import load_vehicle
+
+        return load_vehicle
+    raise AttributeError(f"module 'wheelrail_mj' has no attribute {name!r}")

@@ -5,8 +5,10 @@ record.
 >>> res = sim.run(2.0)
 >>> res.normal_force.shape        # (records, wheels)
 
-Per step the wheel/rail layer of :mod:`wheelrail_mj.solver` runs between ``mj_step1`` and
-``mj_step2`` (no MuJoCo callback is installed: they are process-global). Recording is at every
+Per step the wheel/rail layer (:class:`wheelrail_mj.plugin.Layer`, the one :func:`attach
+<wheelrail_mj.plugin.attach>` runs inside a plain ``mj_step`` loop) runs between ``mj_step1`` and
+``mj_step2``; no MuJoCo callback is installed (they are process-global), so many simulations
+live in one process. Recording is at every
 ``record_every``-th step into preallocated arrays (:mod:`wheelrail_mj.results`); with an output
 folder the rows so far are written every :data:`~wheelrail_mj.results.FLUSH_SECONDS` and when the
 run ends, also by Ctrl-C or SIGTERM, so an interrupted run leaves readable results.
@@ -25,14 +27,9 @@ from typing import Any
 import mujoco
 import numpy as np
 
+from wheelrail_mj.plugin import Layer
 from wheelrail_mj.results import FLUSH_SECONDS, Recorder, Results
-from wheelrail_mj.solver import (
-    DerailmentStop,
-    DivergenceError,
-    SolverOptions,
-    StepContact,
-    WheelRailSolver,
-)
+from wheelrail_mj.solver import DerailmentStop, DivergenceError, StepContact
 
 PROGRESS_AFTER_S = 3.0  # wall seconds before a progress bar appears (short runs stay quiet)
 PROGRESS_EVERY_S = 0.5
@@ -121,26 +118,23 @@ class Simulation:
                     f"{', '.join(_INTEGRATORS)}"
                 )
             self.model.opt.integrator = _INTEGRATORS[key]
-        self.options = SolverOptions(normal=normal, creep_law=creep_law,
-                                     implicit_creep=implicit_creep, on_lift=on_lift, flange=flange,
-                                     two_point=two_point, jump_correction=jump_correction,
-                                     fast=fast)
-        self.solver = WheelRailSolver(vehicle, self.options)
         self.data = mujoco.MjData(self.model)
+        self.speed = float(speed) if speed is not None else (
+            float(vehicle.drive.speed) if getattr(vehicle, "drive", None) is not None else 0.0)
+        # the layer (wheelrail_mj.plugin): the same one attach() runs in a plain mj_step loop
+        self.layer = Layer(vehicle, self.data, normal=normal, creep_law=creep_law,
+                           implicit_creep=implicit_creep, on_lift=on_lift, flange=flange,
+                           two_point=two_point, jump_correction=jump_correction, drive=drive,
+                           speed=self.speed, fast=fast)
+        self.options = self.layer.options
+        self.solver = self.layer.solver
         self.record_every = int(record_every)
         self.callbacks = list(callbacks or [])
-        spec = getattr(vehicle, "drive", None)
-        self.speed = float(speed) if speed is not None else (
-            float(spec.speed) if spec is not None else 0.0)
-        self.drive = None
+        self.drive = self.layer.drive
         # False: the drive runs as a callback before the step (the reference order, tests)
         self.fuse_drive = True
-        if drive and spec is not None:
-            from wheelrail_mj.callbacks.constant_speed import make_drive
-
-            self.drive = make_drive(vehicle, self.speed)
-            if self.drive is not None:
-                self.callbacks.insert(0, self.drive)
+        if self.drive is not None:
+            self.callbacks.insert(0, self.drive)
         self._steps = 0
         self._recorder: Recorder | None = None
         self.stopped: str | None = None
@@ -162,11 +156,9 @@ class Simulation:
         self.solver.reset()
         if settle:
             self._settle()
-        self._set_speed(self.speed)
+        self.layer.set_speed(self.speed)
         mujoco.mj_forward(m, d)
-        self.solver.reset()
-        if getattr(self, "drive", None) is not None:
-            self.drive.reset()
+        self.layer.reset()
         self._steps = 0
         self.stopped = None
 
@@ -193,27 +185,6 @@ class Simulation:
     def _settle(self) -> None:
         self.settle()
 
-    def _set_speed(self, V: float) -> None:
-        """Every root translating at V along +x (the track start), wheels rolling at V/r0."""
-        if V == 0.0:
-            return
-        m, d = self.model, self.data
-        for j in range(m.njnt):
-            b = m.jnt_bodyid[j]
-            if m.body_parentid[b] != 0:
-                continue
-            adr = m.jnt_dofadr[j]
-            if m.jnt_type[j] == mujoco.mjtJoint.mjJNT_FREE:
-                d.qvel[adr] = V
-            elif m.jnt_type[j] == mujoco.mjtJoint.mjJNT_SLIDE and m.jnt_axis[j][0] > 0.999:
-                d.qvel[adr] = V
-        hinge = getattr(self.vehicle, "hinge_dofs", None)
-        signs = [getattr(w, "hinge_sign", 1.0) for w in self.vehicle.wheels]
-        if hinge is None:
-            hinge = [_hinge_dof(m, b) for b in self.solver.wheel_body]
-        for dof, sg, r0 in zip(hinge, signs, np.asarray(self.vehicle.r0), strict=True):
-            d.qvel[dof] = sg * V / r0
-
     # ------------------------------------------------------------------ stepping
     def step(self) -> StepContact | None:
         """One time step; returns the step's contact state (None once the run has stopped)."""
@@ -237,17 +208,15 @@ class Simulation:
         rec = self._recorder is not None and self._steps % self.record_every == 0
         if rec:
             qpos0 = np.array(d.qpos)
-        try:
-            sc = self.solver.step(self.model, d, velocity_hook=hook)
-        except DerailmentStop as exc:
-            self.stopped = f"derailment: {exc}"
+        sc = self.layer.step(hook)
+        if sc is None:
+            self.stopped = self.layer.stopped
             return None
         self._steps += 1
         if rec:
             self._recorder.append(self._row(t0, qpos0, self.solver.qvel_start, sc))
-        if self.solver.stop_requested:
-            ev = self.solver.events[-1]
-            self.stopped = f"{ev.kind} of wheel {ev.name} at t = {ev.time:.6g} s"
+        if self.layer.stopped:
+            self.stopped = self.layer.stopped
         return sc
 
     def _row(self, t: float, qpos: np.ndarray, qvel: np.ndarray, sc: StepContact) -> dict:
@@ -405,9 +374,3 @@ def _design_lateral_position(m: mujoco.MjModel, track: Any, site_ids: np.ndarray
     fr = track.local_frame(x)
     return np.einsum("nij,nj->ni", np.asarray(fr.R), x - np.asarray(fr.origin))[:, 1].copy()
 
-
-def _hinge_dof(m: mujoco.MjModel, body: int) -> int:
-    for j in range(m.njnt):
-        if m.jnt_bodyid[j] == body and m.jnt_type[j] == mujoco.mjtJoint.mjJNT_HINGE:
-            return int(m.jnt_dofadr[j])
-    raise ValueError(f"body {body} has no hinge: it cannot be a spinning wheel")

@@ -1032,31 +1032,48 @@ class WheelRailSolver:
     # ------------------------------------------------------------------ the step
     def step(self, m: mujoco.MjModel, d: mujoco.MjData, velocity_hook: Any = None
              ) -> StepContact:
-        """Advance one time step with the wheel/rail layer (mj_step1, this layer, mj_step2).
+        """Advance one time step with the wheel/rail layer: ``mj_step1``, :meth:`control`,
+        :meth:`advance` (``mj_step2``), :meth:`finish`.
 
-        ``velocity_hook(m, d) -> bool``: called after ``mj_step1`` with its position stage; it
+        ``velocity_hook(m, d) -> bool``: see :meth:`control`."""
+        mujoco.mj_step1(m, d)
+        self.control(m, d, velocity_hook)
+        self.advance(m, d)
+        return self.finish(m, d)
+
+    def control(self, m: mujoco.MjModel, d: mujoco.MjData, velocity_hook: Any = None
+                ) -> StepContact:
+        """The layer at MuJoCo's control-callback point: after ``mj_step1`` (the position and
+        velocity stages of this step's start state), before ``mj_step2``. Writes the layer's
+        forces into ``xfrc_applied`` (the user's values are kept for :meth:`finish`) and
+        returns the step's contact state; in the contact mode its normal forces are MuJoCo's
+        and are filled in by :meth:`collect` after MuJoCo's constraint solve.
+
+        ``velocity_hook(m, d) -> bool``: called first, on ``mj_step1``'s position stage; it
         may change qvel only (the forward drive, ConstantSpeedDrive.kick) and returns whether it
         did, in which case MuJoCo's velocity stage is recomputed (``mj_fwdVelocity``,
         ``mj_sensorVel``, ``mj_energyVel``: what mj_step1 computes after the position stage;
         none of them reads what it wrote before): the same state as setting qvel before
         mj_step1. :attr:`qvel_start` is the step's start velocity (after the hook)."""
-        if velocity_hook is None:
-            qvel_start = np.array(d.qvel)
-            mujoco.mj_step1(m, d)
-        else:
-            mujoco.mj_step1(m, d)
-            if velocity_hook(m, d):
-                mujoco.mj_fwdVelocity(m, d)
-                mujoco.mj_sensorVel(m, d)
-                mujoco.mj_energyVel(m, d)
-            qvel_start = np.array(d.qvel)
-        self.qvel_start = qvel_start
+        if velocity_hook is not None and velocity_hook(m, d):
+            mujoco.mj_fwdVelocity(m, d)
+            mujoco.mj_sensorVel(m, d)
+            mujoco.mj_energyVel(m, d)
+        self.qvel_start = np.array(d.qvel)
         self._data = d
-        user = np.array(d.xfrc_applied)
+        self._user_xfrc = np.array(d.xfrc_applied)
+        self._qacc_next = None
+        self._collected = False
         if self.options.normal == "contact":
             sc = self._inner_contact_mode(m, d)
         else:
             sc = self._inner_equality(m, d)
+        self._step_contact = sc
+        return sc
+
+    def advance(self, m: mujoco.MjModel, d: mujoco.MjData) -> None:
+        """MuJoCo's part of the step after :meth:`control`: ``mj_step2``, or, where the layer's
+        solve already is MuJoCo's (``euler_shortcut``), ``mj_Euler`` on the layer's qacc."""
         if self._qacc_next is not None and self._fast:
             # mj_step2's constraint solve would return this qacc (see euler_shortcut); mj_Euler
             # integrates K⁻¹ (qfrc_smooth + qfrc_constraint): both are brought to the new qacc
@@ -1070,8 +1087,17 @@ class WheelRailSolver:
         else:
             self._qacc_next = None
             mujoco.mj_step2(m, d)
+
+    def collect(self, m: mujoco.MjModel, d: mujoco.MjData) -> StepContact:
+        """The step's contact state once MuJoCo's constraint solve of this step has run
+        (``mj_step2``, or ``mj_fwdConstraint`` after :meth:`control`; ``efc_force`` is what it
+        reads): the contact mode's normal forces are MuJoCo's, with this step's creep forces
+        present. Nothing to do in the equality mode. Once per step."""
+        sc = self._step_contact
+        if self._collected:
+            return sc
+        self._collected = True
         if self.options.normal == "contact":
-            # MuJoCo's normal forces with this step's creep forces present
             N_all = self._contact_normal_forces(d, self._contact_first)
             sc.normal_force = N_all[: self.n]
             self.normal_prev = sc.normal_force.copy()
@@ -1083,9 +1109,16 @@ class WheelRailSolver:
             sc.flange_force, sc.flange_normal_force, sc.flange_w = self._second_records(
                 sec, lam2, ft2, *flange)
             self._track_jumps(d, self._contact_jump_pre, sc.normal_force, sec)
-        d.xfrc_applied[:] = user  # what the user put there stays theirs
+        return sc
+
+    def finish(self, m: mujoco.MjModel, d: mujoco.MjData) -> StepContact:
+        """After the integrator: :meth:`collect` (if not done), the user's ``xfrc_applied``
+        back, the start velocity kept for the next step's mid-step extrapolation, and the
+        divergence check (:class:`DivergenceError`). Returns the step's contact state."""
+        sc = self.collect(m, d)
+        d.xfrc_applied[:] = self._user_xfrc  # what the user put there stays theirs
         if not self.frozen:
-            self._qvel_prev = qvel_start
+            self._qvel_prev = self.qvel_start
         # one sum each: NaN or ±inf anywhere makes it non-finite (a finite sum overflowing to
         # inf needs |q| ~ 1e308: diverged as well)
         if not (math.isfinite(d.qpos.sum()) and math.isfinite(d.qvel.sum())):

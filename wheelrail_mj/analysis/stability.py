@@ -1,12 +1,12 @@
 """Linear stability of a vehicle running with the wheel/rail layer: MuJoCo's finite-difference
 linearisation of one full step (``mujoco.mjd_transitionFD``) and its eigenvalues.
 
-The layer runs inside a temporary ``mjcb_control`` callback during the linearisation (MuJoCo's
-``mj_step`` calls it once per Euler step, after the velocity stage, exactly where
-``Simulation.step`` runs it between ``mj_step1`` and ``mj_step2``); the callback is removed in a
-``finally`` (callbacks are process-global, DESIGN.md). The previous step's normal forces (the
-Hertz ellipse, §1.3.2) and the engaged set are frozen during the perturbations, so A is the
-Jacobian of the step map at the current state.
+The simulation's layer is attached (:func:`wheelrail_mj.plugin.attach`: MuJoCo's ``mj_step``
+runs it in its control callback, after the velocity stage, exactly where ``Simulation.step``
+runs it between ``mj_step1`` and ``mj_step2``) for the linearisation only; the callback is
+process-global and restored when it ends, also on an exception. The previous step's normal
+forces (the Hertz ellipse, §1.3.2) and the engaged set are frozen during the perturbations, so A
+is the Jacobian of the step map at the current state.
 
 Discrete eigenvalues z of A map to continuous ones s = log(z) / dt; the *hunting* mode is the
 oscillatory one (frequency in a band) of largest real part; the linear critical speed is where
@@ -21,6 +21,8 @@ from dataclasses import dataclass
 import mujoco
 import numpy as np
 from scipy.optimize import brentq
+
+from wheelrail_mj.plugin import attach
 
 FD_EPS = 1e-6  # perturbation of mjd_transitionFD (state units: m, rad, m/s)
 HUNTING_BAND_HZ = (0.3, 30.0)  # lateral/yaw oscillation of a wheelset
@@ -37,31 +39,25 @@ class Linearisation:
 
 def linearise(sim, eps: float = FD_EPS) -> Linearisation:
     """Linearise one step of ``sim`` (a :class:`wheelrail_mj.simulation.Simulation`) at its
-    current state. The state is unchanged on return."""
+    current state. The state, the layer's events and its stop are unchanged on return."""
     m, d = sim.model, sim.data
-    solver = sim.solver
+    layer = sim.layer
+    solver = layer.solver
     base = np.array(d.xfrc_applied)
     n_events = len(solver.events)
-
-    def control(model, data):
-        data.xfrc_applied[:] = base
-        if solver.options.normal == "contact":
-            solver._inner_contact_mode(model, data)
-        else:
-            solver._inner_equality(model, data)
-
     nx = 2 * m.nv + m.na
     A = np.zeros((nx, nx))
     state = _get_state(m, d)
+    stopped = layer.stopped
     solver.frozen = True
-    mujoco.set_mjcb_control(control)
     try:
-        mujoco.mjd_transitionFD(m, d, eps, True, A, None, None, None)
+        with attach(m, d, layer=layer):
+            mujoco.mjd_transitionFD(m, d, eps, True, A, None, None, None)
     finally:
-        mujoco.set_mjcb_control(None)
         solver.frozen = False
         del solver.events[n_events:]
         solver.stop_requested = False
+        layer.stopped = stopped
         _set_state(m, d, state)
         d.xfrc_applied[:] = base
     z = np.linalg.eigvals(A)
