@@ -35,6 +35,10 @@ the attached model, and the previous callback is restored when the ``with`` bloc
 an exception. A callback installed before :func:`attach` keeps running while attached (before the
 layer, for its own model and for any other). ``mj_forward`` and ``mj_step1`` call the control
 callback too: inside the ``with`` block each of them runs the layer's step computation once more.
+Load and compile models before the ``with`` block: MuJoCo's compiler runs ``mj_forward`` on data
+of its own, which the Python bindings cannot hand to a Python callback (while any Python
+``mjcb_control`` is set, ``MjModel.from_xml_path`` and ``MjSpec.compile`` fail with "engine
+error: Python exception raised", seen with MuJoCo 4.0.1).
 
 Nothing raised inside the callback reaches MuJoCo: a derailment, a lift with
 ``on_lift="stop"`` or a divergence is an event (:attr:`Layer.events`) and stops the layer

@@ -6,7 +6,9 @@ runs it in its control callback, after the velocity stage, exactly where ``Simul
 runs it between ``mj_step1`` and ``mj_step2``) for the linearisation only; the callback is
 process-global and restored when it ends, also on an exception. The previous step's normal
 forces (the Hertz ellipse, §1.3.2) and the engaged set are frozen during the perturbations, so A
-is the Jacobian of the step map at the current state.
+is the Jacobian of the step map at the current state, the drive included (as in
+``Simulation.step``: the states it prescribes have z = 0; the hunting eigenvalue of the
+suspended wheelset is that of the linearisation without the drive to 1e-9).
 
 Discrete eigenvalues z of A map to continuous ones s = log(z) / dt; the *hunting* mode is the
 oscillatory one (frequency in a band) of largest real part; the linear critical speed is where
@@ -61,7 +63,8 @@ def linearise(sim, eps: float = FD_EPS) -> Linearisation:
         _set_state(m, d, state)
         d.xfrc_applied[:] = base
     z = np.linalg.eigvals(A)
-    with np.errstate(divide="ignore"):
+    # z = 0 for the states the drive prescribes (pivot, frame): s = -inf, no mode
+    with np.errstate(divide="ignore", invalid="ignore"):
         s = np.log(z.astype(complex)) / m.opt.timestep
     return Linearisation(A, s, m.opt.timestep)
 
