@@ -223,6 +223,45 @@ def track_geoms(track: Any, s_lo: float, s_hi: float) -> list[tuple[int, np.ndar
     return out
 
 
+def add_geoms(scn: mujoco.MjvScene, geoms: list) -> None:
+    """Add ``(type, size, pos, mat, rgba)`` geoms (:func:`track_geoms`) to ``scn`` as decor;
+    those beyond ``scn.maxgeom`` are dropped."""
+    for typ, size, pos, mat, rgba in geoms:
+        _add_geom(scn, typ, size, pos, mat, rgba)
+
+
+def add_overlay(scn: mujoco.MjvScene, ov: Overlay) -> None:
+    """Add an :class:`Overlay` to ``scn``: a sphere at every point, an arrow for every force
+    (FORCE_SCALE m/N) that is not zero."""
+    if ov.points is None:
+        return
+    pts = np.asarray(ov.points, float).reshape(-1, 3)
+    for p in pts:
+        _add_geom(scn, mujoco.mjtGeom.mjGEOM_SPHERE, (POINT_RADIUS, 0, 0), p, np.eye(3),
+                  POINT_RGBA)
+    if ov.forces is not None:
+        f = np.asarray(ov.forces, float).reshape(-1, 3)
+        if f.shape != pts.shape:
+            raise RenderError(
+                f"Overlay: forces have shape {f.shape}, points {pts.shape}; give one force "
+                "per point"
+            )
+        for p, fk in zip(pts, f, strict=True):
+            if fk @ fk > 1e-12:
+                _add_arrow(scn, p, p + FORCE_SCALE * fk, FORCE_RGBA)
+
+
+def decorate_scene(scn: mujoco.MjvScene, track: Any = None, s: float = 0.0,
+                   window: float = TRACK_WINDOW, overlay: Overlay | None = None) -> None:
+    """Add the track between arc lengths ``s ± window`` [m] (rails and sleepers,
+    :func:`track_geoms`) and the overlay to ``scn``: the videos' decoration, also the
+    interactive viewer's (``wheelrail view``, its ``user_scn``)."""
+    if track is not None:
+        add_geoms(scn, track_geoms(track, s - window, s + window))
+    if overlay is not None:
+        add_overlay(scn, overlay)
+
+
 # -- the recorder ------------------------------------------------------------------------------
 
 
@@ -382,34 +421,11 @@ class VideoRecorder:
         mujoco.mjv_updateScene(self.model, data, self.option, None, self.cam,
                                mujoco.mjtCatBit.mjCAT_ALL, self.scene)
         scn = self.scene
-        if self.track is not None:
-            for typ, size, pos, mat, rgba in track_geoms(
-                    self.track, s - self.track_window, s + self.track_window):
-                _add_geom(scn, typ, size, pos, mat, rgba)
-        if overlays is not None:
-            self._draw_overlays(overlays)
+        decorate_scene(scn, self.track, s, self.track_window, overlays)
         mujoco.mjr_render(self.viewport, scn, self.context)
         rgb = np.empty((self.height, self.width, 3), dtype=np.uint8)
         mujoco.mjr_readPixels(rgb, None, self.viewport, self.context)
         return np.flipud(rgb)
-
-    def _draw_overlays(self, ov: Overlay) -> None:
-        if ov.points is None:
-            return
-        pts = np.asarray(ov.points, float).reshape(-1, 3)
-        for p in pts:
-            _add_geom(self.scene, mujoco.mjtGeom.mjGEOM_SPHERE, (POINT_RADIUS, 0, 0), p,
-                      np.eye(3), POINT_RGBA)
-        if ov.forces is not None:
-            f = np.asarray(ov.forces, float).reshape(-1, 3)
-            if f.shape != pts.shape:
-                raise RenderError(
-                    f"Overlay: forces have shape {f.shape}, points {pts.shape}; give one force "
-                    "per point"
-                )
-            for p, fk in zip(pts, f, strict=True):
-                if fk @ fk > 1e-12:
-                    _add_arrow(self.scene, p, p + FORCE_SCALE * fk, FORCE_RGBA)
 
     def add_frame(self, data: mujoco.MjData, overlays: Overlay | None = None) -> np.ndarray:
         """Render ``data`` and keep the frame for :meth:`write`."""
