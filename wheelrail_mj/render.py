@@ -230,14 +230,14 @@ def add_geoms(scn: mujoco.MjvScene, geoms: list) -> None:
         _add_geom(scn, typ, size, pos, mat, rgba)
 
 
-def add_overlay(scn: mujoco.MjvScene, ov: Overlay) -> None:
-    """Add an :class:`Overlay` to ``scn``: a sphere at every point, an arrow for every force
-    (FORCE_SCALE m/N) that is not zero."""
+def add_overlay(scn: mujoco.MjvScene, ov: Overlay, radius: float = POINT_RADIUS) -> None:
+    """Add an :class:`Overlay` to ``scn``: a sphere of ``radius`` [m] at every point, an arrow
+    for every force (FORCE_SCALE m/N) that is not zero."""
     if ov.points is None:
         return
     pts = np.asarray(ov.points, float).reshape(-1, 3)
     for p in pts:
-        _add_geom(scn, mujoco.mjtGeom.mjGEOM_SPHERE, (POINT_RADIUS, 0, 0), p, np.eye(3),
+        _add_geom(scn, mujoco.mjtGeom.mjGEOM_SPHERE, (radius, 0, 0), p, np.eye(3),
                   POINT_RGBA)
     if ov.forces is not None:
         f = np.asarray(ov.forces, float).reshape(-1, 3)

@@ -27,7 +27,8 @@ TRACK_REDRAW = 10.0  # [m] the followed body moves before the track geoms are re
 FRAME_PERIOD = 1.0 / 30.0  # [s] wall time between viewer syncs (30 frames per second)
 FOLLOW_AZIMUTH = 60.0  # [deg] from the track's start direction (+x): side-front view
 FOLLOW_ELEVATION = -20.0  # [deg]
-FOLLOW_DISTANCE = 8.0  # [m] at least; 1.2 model extents for a long vehicle
+FOLLOW_DISTANCE = 8.0  # [m] at least; 0.6 model extents for a long vehicle (its leading part)
+POINT_RADIUS = 0.08  # [m] contact markers: half hidden in wheel and rail, seen from 8-15 m
 LEADING_MASS = 0.5  # a body of this fraction of the heaviest one's mass can lead
 
 
@@ -97,7 +98,7 @@ class Decorator:
         add_geoms(scn, self._geoms)
         ov = contact_overlay(sc)
         if ov is not None:
-            add_overlay(scn, ov)
+            add_overlay(scn, ov, POINT_RADIUS)
 
 
 def decorate(scn: mujoco.MjvScene, track: Any, data: mujoco.MjData, body: int, sc: Any,
@@ -111,7 +112,7 @@ def place_camera(cam: mujoco.MjvCamera, model: mujoco.MjModel, body: int) -> Non
     """A tracking camera on ``body`` (side-front view; the mouse still turns and zooms it)."""
     cam.type = mujoco.mjtCamera.mjCAMERA_TRACKING
     cam.trackbodyid = body
-    cam.distance = max(FOLLOW_DISTANCE, 1.2 * float(model.stat.extent))
+    cam.distance = max(FOLLOW_DISTANCE, 0.6 * float(model.stat.extent))
     cam.azimuth = FOLLOW_AZIMUTH
     cam.elevation = FOLLOW_ELEVATION
 
