@@ -335,6 +335,10 @@ def attach(
     options : ``normal``, ``creep_law``, ``implicit_creep``, ``on_lift``, ``flange``,
         ``two_point``, ``jump_correction``, ``drive``, ``fast`` (as ``Simulation``)
 
+    The layer sets ``model.opt.tolerance`` (MuJoCo's solve must converge for its response
+    to be exact, :func:`wheelrail_mj.solver.armature_free_tolerance`) and refuses the RK4
+    integrator (it calls the callback four times per step).
+
     Yields the :class:`Layer`: ``layer.last`` (the last step's StepContact), ``layer.events``,
     ``layer.stopped``, ``layer.running``, ``layer.solver``.
 

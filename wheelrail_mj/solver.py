@@ -419,7 +419,9 @@ def _default_mechanics() -> _Mechanics:
 # ----------------------------------------------------------------------------- the solver
 @dataclass
 class WheelRailSolver:
-    """The wheel/rail layer of one vehicle: call :meth:`step` instead of ``mj_step``.
+    """The wheel/rail layer of one vehicle: call :meth:`step` instead of ``mj_step``, or
+    :meth:`control` at MuJoCo's control-callback point and :meth:`finish` after the integrator
+    (:mod:`wheelrail_mj.plugin`).
 
     Parameters
     ----------

@@ -41,7 +41,8 @@ class Linearisation:
 
 def linearise(sim, eps: float = FD_EPS) -> Linearisation:
     """Linearise one step of ``sim`` (a :class:`wheelrail_mj.simulation.Simulation`) at its
-    current state. The state, the layer's events and its stop are unchanged on return."""
+    current state. The state, the layer's events, last step and stop are unchanged on
+    return."""
     m, d = sim.model, sim.data
     layer = sim.layer
     solver = layer.solver
@@ -50,7 +51,7 @@ def linearise(sim, eps: float = FD_EPS) -> Linearisation:
     nx = 2 * m.nv + m.na
     A = np.zeros((nx, nx))
     state = _get_state(m, d)
-    stopped = layer.stopped
+    kept = layer.stopped, layer.steps, layer.last, solver.last
     solver.frozen = True
     try:
         with attach(m, d, layer=layer):
@@ -59,7 +60,7 @@ def linearise(sim, eps: float = FD_EPS) -> Linearisation:
         solver.frozen = False
         del solver.events[n_events:]
         solver.stop_requested = False
-        layer.stopped = stopped
+        layer.stopped, layer.steps, layer.last, solver.last = kept
         _set_state(m, d, state)
         d.xfrc_applied[:] = base
     z = np.linalg.eigvals(A)
