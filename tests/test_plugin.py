@@ -155,9 +155,10 @@ def test_derailment_is_an_event_not_an_exception() -> None:
     assert not d.xfrc_applied.any()
 
 
-def test_divergence_is_an_event() -> None:
+def test_divergence_is_an_event(tmp_path, monkeypatch) -> None:
     # a non-finite state is reset by mj_step's own check before the next callback; the layer
     # sees MuJoCo's warning and stops with a "diverged" event
+    monkeypatch.chdir(tmp_path)  # MuJoCo logs the warning to MUJOCO_LOG.TXT in the cwd
     sim = Simulation(WHEELSET, dt=1e-3)
     m, d = sim.model, sim.data
     with attach(m, d, sim.vehicle) as layer:
