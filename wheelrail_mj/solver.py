@@ -483,8 +483,7 @@ class WheelRailSolver:
         self._carrier_slot = np.searchsorted(bodies, self.carrier_body)
         self._E = _scalar_if_uniform(v.E)
         self._nu = _scalar_if_uniform(v.nu)
-        self._G = float(np.mean(_combined_shear(v.E, v.nu, v.track.rail_E, v.track.rail_nu)))
-        self._nu_c = float(0.5 * (np.mean(v.nu) + v.track.rail_nu))
+        self._G, self._nu_c = _combined_material(v.E, v.nu, v.track.rail_E, v.track.rail_nu)
         self._fast = bool(self.options.fast and _jit.AVAILABLE)
         if self._fast:
             from wheelrail_mj import _creep_fused
@@ -2555,5 +2554,20 @@ def _flange_tip(wheel: Any) -> float | None:
 
 
 def _scalar_if_uniform(x: Any) -> Any:
+    """A float where every wheel has the same value, else the (n,) per-wheel array."""
     a = np.atleast_1d(np.asarray(x, dtype=float))
     return float(a[0]) if np.all(a == a[0]) else a
+
+
+def _combined_material(E_w: Any, nu_w: Any, E_r: float, nu_r: float) -> tuple[Any, Any]:
+    """Combined shear modulus G [Pa] and Poisson ratio ν of each wheel with its rail, as
+    Kalker's coefficients (1.30) take them: floats where all wheels share one material, else
+    (n,) per-wheel arrays (wheels of different E or ν each get their own)."""
+    E_a = np.atleast_1d(np.asarray(E_w, dtype=float))
+    nu_a = np.atleast_1d(np.asarray(nu_w, dtype=float))
+    if np.all(E_a == E_a[0]) and np.all(nu_a == nu_a[0]):
+        return (float(np.mean(_combined_shear(E_w, nu_w, E_r, nu_r))),
+                float(0.5 * (np.mean(nu_w) + nu_r)))
+    n = max(E_a.shape[0], nu_a.shape[0])
+    E_a, nu_a = np.broadcast_to(E_a, (n,)), np.broadcast_to(nu_a, (n,))
+    return _combined_shear(E_a, nu_a, E_r, nu_r), 0.5 * (nu_a + nu_r)

@@ -136,7 +136,7 @@ def fastsim(
     a: np.ndarray,
     b: np.ndarray,
     *,
-    G: float,
+    G: Any,
     nu: Any,
     mu: Any,
     params: FastsimParams | None = None,
@@ -150,7 +150,8 @@ def fastsim(
     xi_x, xi_y : (n,) creepages [-]; xi_sp : (n,) spin creepage [1/m].
     normal_force : (n,) N [N] (≤ 0: no force).
     a, b : (n,) semi-axes [m] (a along T1); zero: no contact.
-    G : shear modulus [Pa]; nu : Poisson ratio (scalar or (n,)); mu : (n,) or scalar.
+    G : shear modulus [Pa] and nu : Poisson ratio, scalars or (n,) (per-contact G: numpy path);
+        mu : (n,) or scalar.
     params : grid and bound; None: ``FastsimParams()``.
     _coefficients : Kalker's (c11, c22, c23, c33) if already computed (internal).
     backend : ``"numba"`` (one compiled loop over contacts, strips and elements) or
@@ -170,7 +171,7 @@ def fastsim(
 
         _coefficients = coefficients(a_s, b_s, nu)
     c11, c22, c23 = _coefficients[0], _coefficients[1], _coefficients[2]
-    if resolve_backend(backend) == "numba":
+    if np.ndim(G) == 0 and resolve_backend(backend) == "numba":
         from wheelrail_mj.kernels.mechanics import fastsim_numba
 
         return fastsim_numba(xi_x, xi_y, xi_sp, normal_force, a, b, c11, c22, c23, G, mu, p)

@@ -36,6 +36,7 @@ reports the ellipse shape of the curvatures, so downstream Kalker coefficients s
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 from scipy.special import ellipe, ellipk
@@ -101,15 +102,23 @@ class HertzContact:
     conformal: np.ndarray
 
 
-def effective_modulus(E_wheel: float, nu_wheel: float, E_rail: float, nu_rail: float) -> float:
-    """Contact modulus E* [Pa]: 1/E* = (1-ν1²)/E1 + (1-ν2²)/E2."""
+def effective_modulus(E_wheel: Any, nu_wheel: Any, E_rail: Any, nu_rail: Any) -> Any:
+    """Contact modulus E* [Pa]: 1/E* = (1-ν1²)/E1 + (1-ν2²)/E2 (Johnson §4.2).
+
+    Scalars give a float; any (n,) argument (per-wheel materials) gives an (n,) array."""
     for name, val in (("E_wheel", E_wheel), ("E_rail", E_rail)):
-        if not (np.isfinite(val) and val > 0):
+        v = np.asarray(val, dtype=float)
+        if not (np.isfinite(v).all() and (v > 0).all()):
             raise ValueError(f"hertz: {name} must be a positive finite modulus [Pa], got {val!r}")
     for name, val in (("nu_wheel", nu_wheel), ("nu_rail", nu_rail)):
-        if not (np.isfinite(val) and 0.0 <= val <= 0.5):
+        v = np.asarray(val, dtype=float)
+        if not (np.isfinite(v).all() and (v >= 0.0).all() and (v <= 0.5).all()):
             raise ValueError(f"hertz: {name} must lie in [0, 0.5], got {val!r}")
-    return 1.0 / ((1.0 - nu_wheel**2) / E_wheel + (1.0 - nu_rail**2) / E_rail)
+    if all(np.ndim(x) == 0 for x in (E_wheel, nu_wheel, E_rail, nu_rail)):
+        return 1.0 / ((1.0 - nu_wheel**2) / E_wheel + (1.0 - nu_rail**2) / E_rail)
+    E_w, nu_w, E_r, nu_r = (np.asarray(x, dtype=float)
+                            for x in (E_wheel, nu_wheel, E_rail, nu_rail))
+    return 1.0 / ((1.0 - nu_w**2) / E_w + (1.0 - nu_r**2) / E_r)
 
 
 def hertz_contact(
@@ -118,10 +127,10 @@ def hertz_contact(
     curvature_wheel_lateral: np.ndarray,
     curvature_rail_lateral: np.ndarray,
     *,
-    E_wheel: float = 2.1e11,
-    nu_wheel: float = 0.3,
-    E_rail: float = 2.1e11,
-    nu_rail: float = 0.3,
+    E_wheel: Any = 2.1e11,
+    nu_wheel: Any = 0.3,
+    E_rail: Any = 2.1e11,
+    nu_rail: Any = 0.3,
     curvature_rail_rolling: np.ndarray | float = 0.0,
     backend: str | None = None,
 ) -> HertzContact:
@@ -134,7 +143,8 @@ def hertz_contact(
     curvature_wheel_lateral : (n,) wheel profile curvature [1/m]; positive convex, negative
         concave (a worn tread or the throat), 0 flat.
     curvature_rail_lateral : (n,) rail profile curvature [1/m] (crown 1/0.3 m on UIC60).
-    E_wheel, nu_wheel, E_rail, nu_rail : Young's moduli [Pa] and Poisson ratios.
+    E_wheel, nu_wheel, E_rail, nu_rail : Young's moduli [Pa] and Poisson ratios, scalars or
+        (n,) per contact (wheels of different materials; these run on the numpy path).
     curvature_rail_rolling : (n,) or scalar, rail curvature along the track [1/m] (0: straight).
     backend : ``"numba"`` / ``"numpy"`` (None: the package default, wheelrail_mj.kernels).
 
@@ -147,7 +157,8 @@ def hertz_contact(
     ValueError
         NaN/inf in any input, or invalid material constants.
     """
-    if resolve_backend(backend) == "numba":
+    uniform = all(np.ndim(x) == 0 for x in (E_wheel, nu_wheel, E_rail, nu_rail))
+    if uniform and resolve_backend(backend) == "numba":
         from wheelrail_mj.kernels.mechanics import _e_star, hertz_numba
 
         # E* validated and cached per material set (the per-step call pays a dict lookup)

@@ -21,7 +21,6 @@ differs slightly from the linear one there).
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 from typing import Any
 
@@ -107,7 +106,8 @@ def creep_forces(
     xi_sp : (n,) spin creepage [1/m] (1.29).
     normal_force : (n,) normal force N [N]; N ≤ 0 gives zero forces.
     a, b : (n,) Hertz semi-axes [m], a along T1; a = b = 0 means no contact.
-    G : combined shear modulus [Pa] (2 G1 G2/(G1 + G2) for dissimilar bodies).
+    G : combined shear modulus [Pa] (2 G1 G2/(G1 + G2) for dissimilar bodies), scalar or (n,)
+        (per contact: numpy path).
     nu : combined Poisson ratio, scalar (fast path) or (n,).
     mu : friction coefficient, scalar or (n,) (per contact).
     law : one of ``LAWS``.
@@ -127,7 +127,7 @@ def creep_forces(
     """
     if law not in LAWS:
         raise ValueError(f"creep_forces: unknown law {law!r}; choose one of {', '.join(LAWS)}")
-    if np.ndim(nu) == 0 and resolve_backend(backend) == "numba":
+    if np.ndim(nu) == 0 and np.ndim(G) == 0 and resolve_backend(backend) == "numba":
         from wheelrail_mj.kernels.mechanics import creep_forces_numba
 
         cf = creep_forces_numba(xi_x, xi_y, xi_sp, normal_force, a, b, G=G, nu=nu, mu=mu,
@@ -151,7 +151,8 @@ def creep_forces(
         if (mu < 0.0).any():
             raise ValueError("creep_forces: friction coefficient 'mu' must be ≥ 0")
         raise ValueError("creep_forces: semi-axes 'a' and 'b' must be ≥ 0 (0: no contact)")
-    if not (math.isfinite(G) and G > 0.0):
+    G_a = np.asarray(G, dtype=float)  # scalar, or (n,) for wheels of different materials
+    if not (np.isfinite(G_a).all() and (G_a > 0.0).all()):
         raise ValueError(f"creep_forces: shear modulus 'G' must be > 0 [Pa], got {G!r}")
     if not isinstance(nu, float | int) and np.ndim(nu) != 0:
         _check(np.ones_like(a), np.asarray(nu, dtype=float))
