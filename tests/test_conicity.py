@@ -152,3 +152,52 @@ def test_geometry_command_bad_arguments(tmp_path, capsys, argv, message):
     assert main(["geometry", "--out", str(tmp_path / "g"), *argv]) == 2
     err = capsys.readouterr().err
     assert message in err, err
+
+
+@pytest.mark.parametrize("lo_mm, hi_mm, l1, l2", [(-6.8, 6.8, 0.1, 0.3), (-4.0, 9.0, 0.3, 0.1),
+                                                  (-9.0, 4.5, 0.1, 0.3)])
+def test_asymmetric_table_every_supported_amplitude(lo_mm, hi_mm, l1, l2):
+    # Δr = 2λ1 y (y < 0), 2λ2 y (y > 0): S = λ1 y², λ2 y², so the turning points of a swing of
+    # amplitude ŷ are y1 = −2ŷ √λ2/(√λ1 + √λ2), y2 = 2ŷ √λ1/(√λ1 + √λ2) (equal S) and
+    # tan γe = 4/(1/√λ1 + 1/√λ2)² at every amplitude (two half-sines). The table [lo, hi] then
+    # supports ŷ ≤ min(−lo (√λ1+√λ2)/(2√λ2), hi (√λ1+√λ2)/(2√λ1)), in closed form.
+    y = np.linspace(lo_mm, hi_mm, round((hi_mm - lo_mm) / 0.1) + 1) * 1e-3
+    dr = np.where(y < 0, 2 * l1 * y, 2 * l2 * y)
+    r1, r2 = np.sqrt(l1), np.sqrt(l2)
+    a_max = min(-y[0] * (r1 + r2) / (2 * r2), y[-1] * (r1 + r2) / (2 * r1))
+    exp = 4.0 / (1 / r1 + 1 / r2) ** 2
+    from wheelrail_mj.conicity import DEFAULT_AMPLITUDES, conicity_analysis
+
+    res = conicity_analysis(y, dr)
+    # the table's y is rounded to 0.1 mm nodes, S is exact on them: 1e-9 relative
+    assert res.max_amplitude == pytest.approx(a_max, rel=1e-9)
+    fits = DEFAULT_AMPLITUDES <= a_max
+    assert fits.sum() >= 40  # e.g. 1.0 .. 5.3 mm for the first table
+    # every supported amplitude is computed, to the Gauss quadrature of the two half-sines
+    np.testing.assert_allclose(res.tan_gamma_e[fits], exp, rtol=1e-6)
+    np.testing.assert_allclose(res.y1[fits], -2 * DEFAULT_AMPLITUDES[fits] * r2 / (r1 + r2),
+                               rtol=1e-9)
+    # the others: NaN, each with a note naming the end it passes and the supported maximum
+    assert np.all(np.isnan(res.tan_gamma_e[~fits]))
+    end = "first row" if -y[0] / r2 < y[-1] / r1 else "last row"
+    for note, ok in zip(res.notes, fits, strict=True):
+        assert (note == "") == ok
+        if not ok:
+            assert end in note and f"up to {a_max * 1e3:.4g} mm" in note, note
+
+
+def test_conicity_command_says_which_amplitudes_leave_the_table(tmp_path, capsys):
+    y = np.linspace(-6.8, 6.8, 137) * 1e-3
+    dr = np.where(y < 0, 0.2 * y, 0.6 * y)  # λ1 = 0.1, λ2 = 0.3: supports ŷ ≤ 5.363 mm
+    f = tmp_path / "dr.csv"
+    f.write_text("y_m,delta_r_m\n" + "".join(f"{a:.12g},{b:.12g}\n" for a, b in zip(y, dr,
+                                                                                   strict=True)))
+    assert main(["conicity", "--delta-r", str(f)]) == 0
+    cap = capsys.readouterr()
+    rows = list(csv.DictReader(cap.out.splitlines()))
+    assert len(rows) == 66
+    for r in rows:
+        computed = float(r["amplitude_m"]) <= 5.363e-3
+        assert np.isnan(float(r["tan_gamma_e"])) != computed
+        assert (r["note"] == "") == computed
+    assert "22 of 66 amplitudes (from 5.4 mm)" in cap.err and "5.363 mm" in cap.err

@@ -19,12 +19,23 @@ removed by the substitution ``y = ym − ŷ cos θ`` and the θ integral is done
 quadrature on the piecewise-quadratic S(y) of the linearly interpolated Δr table (EN 15302 leaves
 the numerical method free; a linearly interpolated Δr is what its 0.1 mm tables mean).
 
+Which amplitudes a table supports: the motion of amplitude ŷ needs Δr over its whole swing
+[y1, y2]. The largest ŷ is that whose lower-energy table end is a turning point: if
+S(y_first) ≤ S(y_last), the swing from y_first to the y2 > centre with S(y2) = S(y_first); the
+other way round otherwise. For an asymmetric Δr the swing is not centred (the steeper side is
+reached first), so this can be well below half the table's span: e.g. Δr = 2λ1 y, 2λ2 y on ±6.8 mm
+with λ1 = 0.1, λ2 = 0.3 supports ŷ ≤ 5.37 mm. A larger ŷ gets NaN with a note saying which end
+of the table it passes and by how much (EN 15302's reference values beyond come from Δr known
+further out: give the table over a wider y).
+
 Sign orientation: the motion is stable only if Δr grows with y (a restoring Δr). A table written
 in the other orientation (e.g. ``wheelrail geometry``'s ``y`` positive toward the right rail with
 ``Δr = r_left − r_right``) is flipped: the sign is taken from the least-squares slope of Δr(y).
 """
 
 from __future__ import annotations
+
+from dataclasses import dataclass
 
 import numpy as np
 from scipy.optimize import brentq
@@ -48,6 +59,27 @@ def _antiderivative(y: np.ndarray, dr: np.ndarray):
     return S
 
 
+@dataclass(frozen=True)
+class ConicityResult:
+    """Equivalent conicity per amplitude, with the swing it was computed from.
+
+    Attributes (all (k,) arrays except ``max_amplitude`` and ``notes``)
+    ----------
+    amplitude : ŷ [m]
+    tan_gamma_e : tan γe [-]; NaN where the table does not support ŷ (see ``notes``)
+    y1, y2 : [m] turning points of the swing (NaN where not computed); y2 − y1 = 2ŷ
+    notes : per amplitude, "" where computed, else why not, and what to do
+    max_amplitude : [m] the largest amplitude the table supports
+    """
+
+    amplitude: np.ndarray
+    tan_gamma_e: np.ndarray
+    y1: np.ndarray
+    y2: np.ndarray
+    notes: tuple[str, ...]
+    max_amplitude: float
+
+
 def equivalent_conicity(
     y: np.ndarray, delta_r: np.ndarray, amplitudes: np.ndarray | None = None
 ) -> np.ndarray:
@@ -61,8 +93,8 @@ def equivalent_conicity(
 
     Returns
     -------
-    (k,) tan γe; NaN where the amplitude does not fit in the table (2ŷ wider than the span where
-    the motion stays inside the given y range).
+    (k,) tan γe; NaN where the swing of that amplitude leaves the table (the reason per amplitude:
+    :func:`conicity_analysis`).
 
     Raises
     ------
@@ -70,9 +102,10 @@ def equivalent_conicity(
         Non-finite or non-increasing y, mismatched shapes, fewer than 3 points, an amplitude ≤ 0, or
         a Δr that is not restoring in either orientation (it never changes sign).
     """
-    y = np.asarray(y, dtype=float)
-    dr = np.asarray(delta_r, dtype=float)
-    amp = DEFAULT_AMPLITUDES if amplitudes is None else np.atleast_1d(np.asarray(amplitudes, float))
+    return conicity_analysis(y, delta_r, amplitudes).tan_gamma_e
+
+
+def _check_table(y: np.ndarray, dr: np.ndarray, amp: np.ndarray) -> None:
     if y.ndim != 1 or y.shape != dr.shape or y.size < 3:
         raise ValueError(
             f"equivalent_conicity: y and delta_r must be 1-D of the same length ≥ 3; got shapes "
@@ -92,6 +125,30 @@ def equivalent_conicity(
         )
     if np.any(amp <= 0) or not np.all(np.isfinite(amp)):
         raise ValueError(f"equivalent_conicity: amplitudes must be finite and > 0; got {amp!r}")
+
+
+def _max_amplitude(y: np.ndarray, S, y_min: float) -> tuple[float, str]:
+    """The largest supported ŷ and the table end that limits it ("first"/"last")."""
+    lo, hi = float(y[0]), float(y[-1])
+    s_lo, s_hi = float(S(lo)), float(S(hi))
+    if s_lo <= s_hi:  # the first row is the lower-energy end: the swing from it
+        far = brentq(lambda q: float(S(q)) - s_lo, y_min, hi, xtol=1e-15, rtol=1e-14) \
+            if s_hi > s_lo else hi
+        return 0.5 * (far - lo), "first"
+    far = brentq(lambda q: float(S(q)) - s_hi, lo, y_min, xtol=1e-15, rtol=1e-14)
+    return 0.5 * (hi - far), "last"
+
+
+def conicity_analysis(
+    y: np.ndarray, delta_r: np.ndarray, amplitudes: np.ndarray | None = None
+) -> ConicityResult:
+    """:func:`equivalent_conicity` with the turning points, the largest amplitude the table
+    supports and, per amplitude not computed, a note saying why (same parameters, same errors).
+    """
+    y = np.asarray(y, dtype=float)
+    dr = np.asarray(delta_r, dtype=float)
+    amp = DEFAULT_AMPLITUDES if amplitudes is None else np.atleast_1d(np.asarray(amplitudes, float))
+    _check_table(y, dr, amp)
     # restoring orientation: Δr increasing with y
     slope = np.polyfit(y, dr, 1)[0]
     if slope < 0:
@@ -102,31 +159,23 @@ def equivalent_conicity(
             "centred position to oscillate about; give Δr on both sides of its zero"
         )
     S = _antiderivative(y, dr)
-    lo, hi = y[0], y[-1]
+    lo, hi = float(y[0]), float(y[-1])
+    # the centre of the motion: the minimum of S (where Δr changes sign)
+    fine = np.linspace(lo, hi, 20 * y.size)
+    y_min = float(fine[np.argmin(S(fine))])
+    a_max, end = _max_amplitude(y, S, y_min)
     nodes, weights = np.polynomial.legendre.leggauss(GAUSS_POINTS)
     theta = 0.5 * np.pi * (nodes + 1.0)  # θ in (0, π)
     wt = 0.5 * np.pi * weights
     out = np.full(amp.shape, np.nan)
+    y1s = np.full(amp.shape, np.nan)
+    notes = []
+    scale = float(np.abs(S(y)).max())
     for k, a in enumerate(amp):  # loop over amplitudes (a table study, not per-step code)
-        room = hi - lo - 2.0 * a
-        if room < -1e-12 * (hi - lo):
+        y1 = _lower_turning_point(S, lo, hi, a, y_min, scale)
+        if y1 is None:
+            notes.append(_why_not(a, a_max, end, y, S))
             continue
-
-        def g(y1: float, a: float = a) -> float:
-            return float(S(y1 + 2.0 * a) - S(y1))
-
-        # g(y1) = S(y1 + 2ŷ) − S(y1) increases with y1 (Δr increasing); the turning points
-        # have equal S. No root inside the table: the motion would leave it.
-        scale = float(np.abs(S(y)).max())
-        if room <= 1e-12 * (hi - lo):  # the amplitude spans the whole table
-            if abs(g(lo)) > 1e-9 * scale:
-                continue
-            y1 = lo
-        else:
-            g_lo, g_hi = g(lo), g(hi - 2.0 * a)
-            if not (g_lo <= 0.0 <= g_hi):
-                continue
-            y1 = brentq(g, lo, hi - 2.0 * a, xtol=1e-15, rtol=1e-14)
         ym = y1 + a
         C = float(S(y1))
         q = ym - a * np.cos(theta)
@@ -134,4 +183,51 @@ def equivalent_conicity(
         integrand = a * np.sin(theta) / np.sqrt(np.maximum(C - S(q), 1e-300))
         L = 2.0 * float(np.dot(wt, integrand))
         out[k] = (2.0 * np.pi / L) ** 2
-    return out
+        y1s[k] = y1
+        notes.append("")
+    return ConicityResult(amplitude=amp, tan_gamma_e=out, y1=y1s, y2=y1s + 2.0 * amp,
+                          notes=tuple(notes), max_amplitude=a_max)
+
+
+def _lower_turning_point(S, lo: float, hi: float, a: float, y_min: float,
+                         scale: float) -> float | None:
+    """y1 with S(y1) = S(y1 + 2ŷ) and y1 < centre < y1 + 2ŷ inside the table, or None.
+
+    g(y1) = S(y1 + 2ŷ) − S(y1) increases with y1 where Δr does; a measured Δr need not be
+    monotonic, so the root is bracketed on a scan of the admissible y1 rather than only at
+    the ends."""
+    room = hi - lo - 2.0 * a
+    if room < -1e-12 * (hi - lo):
+        return None
+
+    def g(y1: float) -> float:
+        return float(S(y1 + 2.0 * a) - S(y1))
+
+    if room <= 1e-12 * (hi - lo):  # the amplitude spans the whole table
+        return lo if abs(g(lo)) <= 1e-9 * scale else None
+    # the swing must contain the centre: y_min − 2ŷ < y1 < y_min
+    left, right = max(lo, y_min - 2.0 * a), min(hi - 2.0 * a, y_min)
+    if not left < right:
+        return None
+    grid = np.linspace(left, right, 64)
+    gv = np.array([g(v) for v in grid])
+    if gv[0] == 0.0:
+        return float(grid[0])
+    change = np.flatnonzero(np.sign(gv[:-1]) * np.sign(gv[1:]) <= 0)
+    if change.size == 0:
+        return None
+    i = int(change[0])
+    if gv[i + 1] == 0.0:
+        return float(grid[i + 1])
+    return brentq(g, grid[i], grid[i + 1], xtol=1e-15, rtol=1e-14)
+
+
+def _why_not(a: float, a_max: float, end: str, y: np.ndarray, S) -> str:
+    """The note for an amplitude the table does not support."""
+    lo, hi = float(y[0]), float(y[-1])
+    if end == "first":
+        where = f"below the table's first row y = {lo * 1e3:.3g} mm"
+    else:
+        where = f"beyond the table's last row y = {hi * 1e3:.3g} mm"
+    return (f"amplitude {a * 1e3:.4g} mm: the swing would reach {where} (this table supports "
+            f"amplitudes up to {a_max * 1e3:.4g} mm); give Δr over a wider y to compute it")

@@ -1,8 +1,10 @@
 """``wheelrail conicity``: EN 15302 equivalent conicity of a Δr table (Annex B method).
 
 Reads a CSV with columns ``y_m, delta_r_m`` (a header line, SI metres; either sign orientation of
-Δr) and prints the CSV ``amplitude_m, tan_gamma_e`` for the amplitudes 1 to 7.5 mm in 0.1 mm
-steps, or those given with ``--amplitudes`` (metres). Amplitudes wider than the table give NaN.
+Δr) and prints the CSV ``amplitude_m, tan_gamma_e, note`` for the amplitudes 1 to 7.5 mm in 0.1 mm
+steps, or those given with ``--amplitudes`` (metres). An amplitude whose swing leaves the table
+gets NaN, a note saying which end it passes and the largest amplitude the table supports, and
+one summary line on stderr.
 """
 
 from __future__ import annotations
@@ -65,20 +67,25 @@ def read_delta_r(path: str | Path) -> tuple[np.ndarray, np.ndarray]:
 
 
 def run(args: argparse.Namespace) -> int:
+    import csv
+
     from wheelrail_mj.cli import CommandError
-    from wheelrail_mj.conicity import equivalent_conicity
+    from wheelrail_mj.conicity import conicity_analysis
 
     y, d = read_delta_r(args.delta_r)
     amp = None if args.amplitudes is None else np.asarray(args.amplitudes, dtype=float)
     try:
-        tg = equivalent_conicity(y, d, amp)
+        res = conicity_analysis(y, d, amp)
     except ValueError as exc:
         raise CommandError(f"{args.delta_r}: {exc}") from None
-    from wheelrail_mj.conicity import DEFAULT_AMPLITUDES
-
-    amps = DEFAULT_AMPLITUDES if amp is None else amp
-    out = sys.stdout
-    out.write("amplitude_m,tan_gamma_e\n")
-    for a, t in zip(amps, tg, strict=True):
-        out.write(f"{a:.6g},{t:.6f}\n")
+    w = csv.writer(sys.stdout, lineterminator="\n")
+    w.writerow(["amplitude_m", "tan_gamma_e", "note"])
+    for a, t, note in zip(res.amplitude, res.tan_gamma_e, res.notes, strict=True):
+        w.writerow([f"{a:.6g}", f"{t:.6f}", note])
+    missing = [a for a, note in zip(res.amplitude, res.notes, strict=True) if note]
+    if missing:
+        print(f"wheelrail conicity: {args.delta_r}: {len(missing)} of {res.amplitude.size} "
+              f"amplitudes (from {min(missing) * 1e3:.4g} mm) leave the table, which supports "
+              f"amplitudes up to {res.max_amplitude * 1e3:.4g} mm: NaN there (see the note "
+              "column); give Δr over a wider y to compute them", file=sys.stderr)
     return 0
