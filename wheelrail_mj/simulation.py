@@ -393,17 +393,26 @@ def _progress(k: int, n: int, elapsed: float) -> None:
 
 def _design_lateral_position(m: mujoco.MjModel, track: Any, site_ids: np.ndarray
                              ) -> np.ndarray:
-    """(n,) [m] lateral coordinate of every wheel centre G in its local track frame in the
-    model's reference configuration (``qpos0``: the vehicle as designed, centred on its track;
-    not the keyframe, not the run's start), so that ``lateral_displacement`` is the absolute
-    lateral position of the wheel (wheelset) centre in the track frame, positive to the left
+    """(n,) [m] lateral coordinate of every wheel centre G in its local track frame when the
+    vehicle is centred on its track, so that ``lateral_displacement`` is the absolute lateral
+    position of the wheel (wheelset) centre in the track frame, positive to the left
     (docs/conventions.md), measured from the wheel's design position (± half the tape-circle
-    distance): the mean over the two wheels of a wheelset is the y of the wheelset centre."""
+    distance): the mean over the two wheels of a wheelset is the y of the wheelset centre.
+
+    The model's reference configuration (``qpos0``: the vehicle as designed, upright and centred;
+    not the keyframe, not the run's start) gives it, measured along the *horizontal* lateral
+    n = (−sin θ, cos θ, 0) of {IC} at the wheel. On canted track {IC} is rolled by the cant φ
+    about IC1 (§1.2.2) and a centred vehicle rolls with it as one rigid body about the
+    centreline, so its wheel centres keep their upright n-coordinate as IC2-coordinate; the
+    IC2-coordinate of the upright qpos0 pose would instead be y cos φ + z sin φ (an offset of
+    r0 sin φ for the wheelset centre)."""
     d = mujoco.MjData(m)
     mujoco.mj_kinematics(m, d)
     x = np.asarray(d.site_xpos)[np.asarray(site_ids)]
     fr = track.local_frame(x)
-    return np.einsum("nij,nj->ni", np.asarray(fr.R), x - np.asarray(fr.origin))[:, 1].copy()
+    th = np.asarray(fr.heading)
+    rel = x - np.asarray(fr.origin)
+    return (-np.sin(th) * rel[:, 0] + np.cos(th) * rel[:, 1]).copy()
 
 
 def _hinge_dof(m: mujoco.MjModel, body: int) -> int:
