@@ -113,7 +113,7 @@ def test_reference_cases_on_the_kernel(reference_dir):
     args = (one(row["cksi"]), one(row["ceta"]), one(row["cphi_per_mm"]) * 1e3, one(row["Fn_N"]),
             one(row["a_mm"]) * 1e-3, one(row["b_mm"]) * 1e-3)
     kw = dict(G=float(row["G_N_per_mm2"]) * 1e6, nu=float(row["nu"]), mu=float(row["mu"]),
-              params=FastsimParams(40, 40, "elliptic", "grid"))
+              params=FastsimParams(40, 40, "elliptic", "grid", "projection"))
     fy_n = fastsim(*args, **kw, backend="numba")[1][0]
     fy_p = fastsim(*args, **kw, backend="numpy")[1][0]
     mu_fn = float(row["mu"]) * float(row["Fn_N"])

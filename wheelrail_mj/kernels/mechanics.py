@@ -88,16 +88,16 @@ def _ktab(nu: float) -> np.ndarray:
 
 @functools.lru_cache(maxsize=16)
 def _grid(params: Any) -> np.ndarray:
-    """FASTSIM grid of fastsim._grid as one (7, nx, ny) array (mechanics_kernel.G_*)."""
+    """FASTSIM grid of fastsim._grid as one (8, nx, ny) array (mechanics_kernel.G_*)."""
     from wheelrail_mj.mechanics import fastsim as fs
 
     p = params or fs.FastsimParams()
-    g = fs._grid(p.nx, p.ny, p.bound, p.scheme)
+    g = fs._grid(p.nx, p.ny, p.bound, p.scheme, p.slip)
     shape = g.step.shape
     return np.ascontiguousarray(np.stack([
         np.broadcast_to(g.step, shape), np.broadcast_to(g.step_x, shape),
         np.broadcast_to(g.pz, shape), g.weights[..., 0], g.weights[..., 1], g.weights[..., 2],
-        np.broadcast_to(g.y[None, :], shape)]))
+        np.broadcast_to(g.y[None, :], shape), np.broadcast_to(g.rot, shape)]))
 
 
 def _par(v_min: float, e_star: float, G: float, law: int, creep: bool, hertz: bool,

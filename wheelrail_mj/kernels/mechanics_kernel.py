@@ -95,8 +95,34 @@ def _hertz_row(o, N, kwr, kwl, krl, krr, hz_c, e_star, log_ratio, log_axis, ke_o
 (Q_VMIN, Q_ESTAR, Q_G, Q_CURVMIN, Q_RATIOMAX, Q_TINYAREA, Q_S0, Q_INVDS, Q_XMAX, Q_TINYAXIS,
  Q_MUNFLOOR, Q_USAT, Q_LAW, Q_CREEP, Q_HERTZ, Q_FORCES, Q_TINYTRACTION, Q_FFLOOR) = range(18)
 N_PAR = 18
-# rows of the FASTSIM grid array (7, nx, ny): fastsim._Grid step, step_x, pz, weights, ŷ
-G_STEP, G_STEPX, G_PZ, G_W, G_WX, G_WY, G_Y = range(7)
+# rows of the FASTSIM grid array (8, nx, ny): fastsim._Grid step, step_x, pz, weights, ŷ, rot
+G_STEP, G_STEPX, G_PZ, G_W, G_WX, G_WY, G_Y, G_ROT = range(8)
+#: as fastsim._ON_BOUND: |t| ≥ (1 − this) g at the previous element means it was slipping
+_ON_BOUND = 1.0e-9
+#: as fastsim._Z_MAX: cap of the slip-zone decay exponent
+_Z_MAX = 300.0
+
+
+@njit(**_JIT)
+def _rotated(p0, p1, pn, d0, d1, dn, decay, g, tiny):
+    """fastsim._rotated for one element: the slip-zone traction of magnitude g, the direction
+    of p (|p| = pn) turned exactly toward the rigid-slip increment d (|d| = dn)."""
+    dot = d0 * p0 + d1 * p1
+    cross = d0 * p1 - d1 * p0
+    norm = dn * pn
+    if dot >= 0.0:
+        u = cross / ((norm + dot + tiny) * decay)
+        h_form = True
+    else:
+        u = cross * decay / (norm - dot + tiny)
+        h_form = abs(u) >= 1.0
+        if h_form:
+            u = 1.0 / u
+    uu = u * u
+    w0 = (1.0 - uu) if h_form else (uu - 1.0)
+    w1 = 2.0 * u
+    sc = g / ((dn + tiny) * (1.0 + uu))
+    return sc * (d0 * w0 - d1 * w1), sc * (d1 * w0 + d0 * w1)
 
 
 @njit(**_JIT)
@@ -124,16 +150,33 @@ def _fastsim_one(xi_x, xi_y, xi_sp, N, a, b, c11, c22, c23, G, mu, grid, tiny_ax
     for j in range(ny):
         t0[j] = 0.0
         t1[j] = 0.0
+    inv_load = 1.0 / (load + tiny_traction)
     for i in range(nx):  # from the leading edge: the slip at i needs the traction at i-1
         for j in range(ny):
             sx = kx - kb * grid[G_Y, 0, j]
-            u0 = t0[j] - grid[G_STEP, i, j] * sx
-            u1 = t1[j] - (grid[G_STEP, i, j] * ky + grid[G_STEPX, i, j] * ks)
+            d0 = -grid[G_STEP, i, j] * sx
+            d1 = -(grid[G_STEP, i, j] * ky + grid[G_STEPX, i, j] * ks)
+            p0 = t0[j]
+            p1 = t1[j]
+            u0 = p0 + d0
+            u1 = p1 + d1
             # |t| written out (np.hypot in numpy: the same to an ulp, a third of the cost)
             m = math.sqrt(u0 * u0 + u1 * u1) + tiny_traction
-            m = min(grid[G_PZ, i, j] * load / m, 1.0)
-            u0 = u0 * m
-            u1 = u1 * m
+            g = grid[G_PZ, i, j] * load
+            rot = grid[G_ROT, i, j]
+            turned = False
+            if m > g and rot >= 0.0 and i > 0:  # slipping at i: and at i - 1?
+                pn = math.sqrt(p0 * p0 + p1 * p1)
+                if pn >= (1.0 - _ON_BOUND) * (grid[G_PZ, i - 1, j] * load):
+                    dn = math.sqrt(d0 * d0 + d1 * d1)
+                    z = dn * (rot * inv_load)
+                    u0, u1 = _rotated(p0, p1, pn, d0, d1, dn, math.exp(min(z, _Z_MAX)), g,
+                                      tiny_traction)
+                    turned = True
+            if not turned:
+                m = min(g / m, 1.0)
+                u0 = u0 * m
+                u1 = u1 * m
             t0[j] = u0
             t1[j] = u1
             r0 += u0 * grid[G_W, i, j]

@@ -11,11 +11,35 @@ leaves at x = -a(y). In adhesion the traction on the wheel grows along each stri
 
     ∂px/∂(-x) = -(ξx/L1 - ξsp y / L3),     ∂py/∂(-x) = -(ξy/L2 + ξsp x / L3),
 
-from p = 0 at the leading edge, and wherever |p| exceeds the traction bound μ pz it is scaled
-back onto it (slip, direction kept). pz is the parabolic bound 2N/(πab)(1 - x²/a² - y²/b²)
-(Kalker's FASTSIM, default) or the Hertzian elliptic one 3N/(2πab) sqrt(1 - x²/a² - y²/b²); the
-discrete pressure is normalised so that it sums to N exactly, so full sliding gives |F| = μN
-on any grid. Forces on the wheel in {T}: Fx, Fy and the spin moment Mz about the centre.
+from p = 0 at the leading edge, and wherever |p| would exceed the traction bound μ pz it stays
+on the bound (slip). pz is the parabolic bound 2N/(πab)(1 - x²/a² - y²/b²) (Kalker's FASTSIM,
+default) or the Hertzian elliptic one 3N/(2πab) sqrt(1 - x²/a² - y²/b²); the discrete pressure
+is normalised so that it sums to N exactly, so full sliding gives |F| = μN on any grid. Forces
+on the wheel in {T}: Fx, Fy and the spin moment Mz about the centre.
+
+The slip zone (``FastsimParams.slip``). The march's continuum limit there keeps |p| = g = μ pz
+and turns the direction e toward the rigid-slip increment v per unit length: e' = v⊥/g.
+
+* ``"rotation"`` (default): over a step that starts and ends in slip, with v taken at the step's
+  midpoint, that law is integrated exactly: the angle ψ from v to e obeys ψ' = −|v| sin ψ/g,
+  so tan(ψ/2) decays by exp(−|v| ∫dx/g), the integral of the bound's reciprocal taken exactly
+  over the step (:func:`_rotated`); and each element's bound is its exact mean over the
+  element. The force then converges at second order in the element size (Mz too), where the
+  projection converges at first order.
+* ``"projection"``: Kalker's and CONTACT's update, the trial traction p + v h scaled back onto
+  the bound, the bound at the element centre. Its first-order error rotates the slip-zone
+  traction too little per step (the rotation is v⊥ h/|p + v h| instead of v⊥ h/g at the step's
+  middle).
+
+Both converge to the same FASTSIM solution. On the CONTACT check case (a = 8, b = 4 mm,
+η = −6.25e-4, φ = 0.625 /m, parabolic bound) |Fy|/μFn is 0.6472 converged (2000 × 800 elements,
+both updates); CONTACT's projection gives 0.6118 on 40 × 40 elements and 0.6359 on 200 × 200 (a
+first-order sequence toward it: the 0.612 of Kalker's coarse grid is its discretisation
+error, not the theory's value; the exact theory of the case is 0.6074). The default 12 × 10
+strips give 0.6454 with the rotation, 0.6537 with the projection; over 126 contacts of
+benchmarks/bench_fastsim.py (a/b 0.5 to 2, creepage and spin combinations, 0.2 to 4 μN) the
+largest error of |F| falls from 22 % to 4.5 % (mean 1.3 % to 0.4 %) at about twice the cost of
+the compiled step.
 
 Discretisations (``FastsimParams.scheme``), both in coordinates scaled by a and b, so one grid
 serves every contact:
@@ -28,7 +52,8 @@ serves every contact:
 * ``"grid"``: CONTACT's uniform rectangular grid (nx × ny element centres over the bounding
   box, elements whose centre lies inside the ellipse, upwind step of one element starting
   from zero outside, rigid slip at the element centre; Vollebregt's implementation). It
-  converges more slowly at the leading edge; it is kept for comparison with CONTACT.
+  converges more slowly at the leading edge; it is kept for comparison with CONTACT (with
+  ``slip="projection"`` it is CONTACT's algorithm).
 
 The strip loop runs nx vector steps over (2, n, ny) arrays: the per-call cost grows with nx,
 not with the number of contacts.
@@ -44,12 +69,19 @@ import numpy as np
 
 from wheelrail_mj.kernels import resolve_backend
 
-#: Default elements per strip (nx) and strips (ny): within 2 % of the converged FASTSIM force
-#: for the CONTACT check case (see tests/test_fastsim.py) at a cost of nx vector steps.
+#: Default elements per strip (nx) and strips (ny), with the "rotation" slip update: 0.3 % from
+#: the converged FASTSIM force of the CONTACT check case and within 2 % of CONTACT's values and
+#: the closed form (tests/test_fastsim.py); benchmarks/bench_fastsim.py weighs other grids.
 NX_DEFAULT = 12
 NY_DEFAULT = 10
 BOUNDS = ("parabolic", "elliptic")
 SCHEMES = ("strips", "grid")
+SLIP_UPDATES = ("rotation", "projection")
+#: |t| ≥ (1 − this) g at the previous element: it was slipping (projection leaves |t| = g to
+#: rounding, adhesion below it)
+_ON_BOUND = 1.0e-9
+#: cap of the slip-zone decay exponent (exp(300) is finite; beyond, the turn is complete)
+_Z_MAX = 300.0
 _TINY_TRACTION = 1.0e-30  # [Pa]: keeps g/|p| finite where p = 0
 _TINY_AXIS = 1.0e-30  # [m]
 
@@ -64,12 +96,16 @@ class FastsimParams:
     ny : number of strips, ≥ 1.
     bound : ``"parabolic"`` (Kalker's FASTSIM) or ``"elliptic"`` (Hertzian pressure).
     scheme : ``"strips"`` or ``"grid"`` (see module docstring).
+    slip : ``"rotation"`` (the exact direction update in the slip zone and element-mean
+        bounds, default) or ``"projection"`` (Kalker's and CONTACT's scaling of the trial
+        traction, centre bounds); see the module docstring.
     """
 
     nx: int = NX_DEFAULT
     ny: int = NY_DEFAULT
     bound: str = "parabolic"
     scheme: str = "strips"
+    slip: str = "rotation"
 
     def __post_init__(self) -> None:
         if self.nx < 1 or self.ny < 1:
@@ -79,6 +115,9 @@ class FastsimParams:
         if self.scheme not in SCHEMES:
             raise ValueError(f"FastsimParams: scheme must be one of {SCHEMES}, "
                              f"got {self.scheme!r}")
+        if self.slip not in SLIP_UPDATES:
+            raise ValueError(f"FastsimParams: slip must be one of {SLIP_UPDATES}, "
+                             f"got {self.slip!r}")
 
 
 @dataclass(frozen=True)
@@ -91,14 +130,15 @@ class _Grid:
     step_x: np.ndarray   # step × x̂ where the spin slip is evaluated for the step
     pz: np.ndarray       # normalised pressure: sum(pz * w) = 1; physical pz = N/(ab) * this
     weights: np.ndarray  # (nx, ny, 3): area weights w, w x̂, w ŷ (units of a b)
+    rot: np.ndarray      # ∫ dx̂ / pz over the step, divided by the step; −1: no rotation
 
 
 @functools.lru_cache(maxsize=32)
-def _grid(nx: int, ny: int, bound: str, scheme: str) -> _Grid:
+def _grid(nx: int, ny: int, bound: str, scheme: str, slip: str = "rotation") -> _Grid:
     y = -1.0 + (np.arange(ny) + 0.5) * (2.0 / ny)
     i = np.arange(nx)[:, None]
+    half = np.sqrt(1.0 - y * y)[None, :]               # â(ŷ)
     if scheme == "strips":
-        half = np.sqrt(1.0 - y * y)[None, :]           # â(ŷ)
         dx = 2.0 * half / nx
         x = half - (i + 0.5) * dx
         step = np.where(i == 0, 0.5 * dx, dx)
@@ -116,9 +156,40 @@ def _grid(nx: int, ny: int, bound: str, scheme: str) -> _Grid:
     r2 = x * x + (y * y)[None, :]
     inside = np.maximum(1.0 - r2, 0.0)
     shape = inside if bound == "parabolic" else np.sqrt(inside)
-    pz = shape / np.sum(shape * w)
+    if scheme == "strips" and slip == "rotation":
+        # the bound of each element is its exact mean over the element, not its centre value:
+        # the elliptic bound's √ edges are then held to second order as well ("projection"
+        # keeps Kalker's centre values)
+        top, bottom = x + 0.5 * dx, x - 0.5 * dx
+        shape = (_shape_integral(top, half, bound) - _shape_integral(bottom, half, bound)) / dx
+    norm = np.sum(shape * w)
+    pz = shape / norm
     weights = np.stack([w, w * x, w * y[None, :]], axis=-1)
-    return _Grid(x=x, y=y, step=step, step_x=step * x_mid, pz=pz, weights=weights)
+    rot = np.full((nx, ny), -1.0)
+    if slip == "rotation":
+        # exact ∫ dx̂/shape from this element's point to the previous one (ĉ = â(ŷ)):
+        # parabolic 1/(ĉ² − x̂²) → atanh(x̂/ĉ)/ĉ, elliptic 1/sqrt(ĉ² − x̂²) → asin(x̂/ĉ); only
+        # between two points inside the ellipse (the first has no previous traction)
+        prev = x + step
+        ok = (np.abs(prev) < half) & (np.abs(x) < half) & (np.arange(nx)[:, None] > 0)
+        u1 = np.clip(prev / half, -1.0, 1.0)
+        u0 = np.clip(x / half, -1.0, 1.0)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            if bound == "parabolic":
+                integral = (np.arctanh(u1) - np.arctanh(u0)) / half
+            else:
+                integral = np.arcsin(u1) - np.arcsin(u0)
+            rot = np.where(ok, norm * integral / step, -1.0)
+    return _Grid(x=x, y=y, step=step, step_x=step * x_mid, pz=pz, weights=weights, rot=rot)
+
+
+def _shape_integral(x: np.ndarray, c: np.ndarray, bound: str) -> np.ndarray:
+    """∫₀ˣ of the bound's shape along a strip of half-length ĉ: ĉ² − x̂² (parabolic) or
+    √(ĉ² − x̂²) (elliptic), for |x̂| ≤ ĉ."""
+    if bound == "parabolic":
+        return c * c * x - x**3 / 3.0
+    u = np.clip(x / c, -1.0, 1.0)
+    return 0.5 * (x * np.sqrt(np.maximum(c * c - x * x, 0.0)) + c * c * np.arcsin(u))
 
 
 def flexibilities(a: np.ndarray, b: np.ndarray, G: float, c11: np.ndarray, c22: np.ndarray,
@@ -162,7 +233,7 @@ def fastsim(
     fx, fy [N], mz [N m], each (n,), on the wheel in {T}.
     """
     p = params or FastsimParams()
-    grid = _grid(p.nx, p.ny, p.bound, p.scheme)
+    grid = _grid(p.nx, p.ny, p.bound, p.scheme, p.slip)
     # a vanished ellipse (a = b = 0) gets 1e-30 m axes: its forces scale with ab and vanish
     a_s = np.asarray(a, dtype=float) + _TINY_AXIS
     b_s = np.asarray(b, dtype=float) + _TINY_AXIS
@@ -196,14 +267,69 @@ def fastsim(
     t = np.zeros((2, n, p.ny))
     t0, t1 = t[0], t[1]
     m = np.empty((n, p.ny))
+    rotate = p.slip == "rotation" and p.nx > 1
+    if rotate:
+        # per element, before the march: |d| of the rigid-slip increment d = −inc and the
+        # decay exp(z), z = |d| ∫dx/g / step, of cot(ψ/2) (see _rotated)
+        dn = np.hypot(inc[:, 0], inc[:, 1])
+        rot = np.maximum(grid.rot, 0.0)[:, None, :]  # −1 (no turn there): any finite value
+        z = dn * (rot * (1.0 / (load + _TINY_TRACTION))[None, :, None])
+        decay = np.exp(np.minimum(z, _Z_MAX))
+        can_turn = (grid.rot >= 0.0)[:, None, :]
+        on_bound_g = (1.0 - _ON_BOUND) * g
+        pn = np.empty((n, p.ny))
     for i in range(p.nx):  # sequential by nature: slip at i depends on the traction at i-1
+        turn = rotate and i > 0
+        if turn:
+            np.hypot(t0, t1, out=pn)
+            t_prev = t.copy()
         np.subtract(t, inc[i], out=t)
         np.hypot(t0, t1, out=m)
         m += _TINY_TRACTION
+        if turn:
+            # slipping here and at the previous element: the exact slip-zone direction
+            use = (m > g[i]) & (pn >= on_bound_g[i - 1]) & can_turn[i]
         np.divide(g[i], m, out=m)
         np.minimum(m, 1.0, out=m)
         np.multiply(t, m, out=t)
+        if turn and use.any():
+            n0, n1 = _rotated(t_prev[0], t_prev[1], pn, -inc[i, 0], -inc[i, 1], dn[i],
+                              decay[i], g[i])
+            np.copyto(t0, n0, where=use)
+            np.copyto(t1, n1, where=use)
         hist[i] = t
     r = np.tensordot(hist, grid.weights, axes=([0, 3], [0, 1]))             # (2, n, 3)
     area = a_s * b_s
     return r[0, :, 0] * area, r[1, :, 0] * area, (r[1, :, 1] * a_s - r[0, :, 2] * b_s) * area
+
+
+def _rotated(p0: np.ndarray, p1: np.ndarray, pn: np.ndarray, d0: np.ndarray, d1: np.ndarray,
+             dn: np.ndarray, decay: np.ndarray, g: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Traction at the end of a step travelled in slip: magnitude g, the direction of the
+    previous traction p (|p| = pn) turned toward the rigid-slip increment d (|d| = dn).
+
+    In the slip zone the march's continuum limit is e' = v⊥/g with v the rigid-slip increment
+    per unit length (the traction stays on the bound g and turns toward v); for v constant over
+    the step (taken at the step's midpoint) the angle ψ from d to e obeys ψ' = −|v| sin ψ / g,
+    so tan(ψ/2) decays by 1/``decay``, decay = exp(z), z = |v| ∫ dx/g over the step (∫ exact,
+    fastsim._grid; z capped at _Z_MAX, where the direction has long reached d's). With
+    q = tan(ψ₁/2) the new direction is d̂ (1 + iq)²/(1 + q²) in complex form;
+    tan(ψ/2) = (d × p)/(|d||p| + d·p) where d·p ≥ 0, else k = cot(ψ/2) = (d × p)/(|d||p| − d·p)
+    is carried (d̂ (k + i)²/(1 + k²)): |q|, |k| ≤ 1, nothing overflows
+    and ψ = π stays π. Two divisions and one exp per element."""
+    dot = d0 * p0 + d1 * p1
+    cross = d0 * p1 - d1 * p0
+    norm = dn * pn
+    front = dot >= 0.0
+    k = cross * decay / np.where(front, 1.0, norm - dot + _TINY_TRACTION)
+    q = np.where(front, cross / ((norm + dot + _TINY_TRACTION) * decay),
+                 np.where(np.abs(k) >= 1.0, 1.0 / np.where(k == 0.0, 1.0, k), 0.0))
+    h_form = front | (np.abs(k) >= 1.0)
+    u = np.where(h_form, q, k)
+    uu = u * u
+    w0 = np.where(h_form, 1.0 - uu, uu - 1.0)
+    w1 = 2.0 * u
+    sc = g / ((dn + _TINY_TRACTION) * (1.0 + uu))
+    return sc * (d0 * w0 - d1 * w1), sc * (d1 * w0 + d0 * w1)
+
+
