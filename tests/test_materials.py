@@ -89,3 +89,29 @@ def test_wheelset_of_two_materials_runs(fast, normal, law):
     assert abs(abs(sc.w[0]) - abs(sc.w[1])) < 1e-6
     assert sc.semi_axes[1, 0] / sc.semi_axes[0, 0] == pytest.approx(ratio, rel=1e-4)
     assert sc.semi_axes[1, 1] / sc.semi_axes[0, 1] == pytest.approx(ratio, rel=1e-4)
+
+
+def test_fused_contact_mechanics_per_contact_materials():
+    # the one-call mechanics with per-contact E, ν (the numpy composition): each contact as a
+    # call with its own scalar material. The ellipse: same equations, to rounding; the forces:
+    # a scalar ν reads Kalker's coefficients from the cached fast table, a per-contact ν
+    # interpolates them directly, which agree to 2e-4 (tests/test_kalker.py)
+    from wheelrail_mj.kernels.mechanics import contact_mechanics
+
+    n = 2
+    v = np.array([[20.0, 0.01, 0.0], [20.0, -0.02, 0.0]])
+    om = np.array([[0.0, -20.0 / 0.46, 0.05], [0.0, -20.01 / 0.46, -0.05]])
+    T = np.tile(np.eye(3), (n, 1, 1))
+    vf, N = np.full(n, 20.0), np.full(n, 6e4)
+    curv = (np.full(n, 1 / 0.46), np.zeros(n), np.full(n, 1 / 0.3))
+    E, nu = np.array([E_STEEL, E_OTHER]), np.array([NU_STEEL, NU_OTHER])
+    G = E / (2 * (1 + nu))  # any per-contact G: here each wheel's own
+    cm = contact_mechanics(v, om, T, vf, N, *curv, G=G, nu=nu, mu=0.3, law="fastsim",
+                           E_wheel=E, nu_wheel=nu)
+    for i in range(n):
+        s = slice(i, i + 1)
+        ci = contact_mechanics(v[s], om[s], T[s], vf[s], N[s], *(c[s] for c in curv),
+                               G=float(G[i]), nu=float(nu[i]), mu=0.3, law="fastsim",
+                               E_wheel=float(E[i]), nu_wheel=float(nu[i]), backend="numpy")
+        assert cm.hertz.a[i] == pytest.approx(ci.hertz.a[0], rel=1e-12)
+        assert cm.forces.fy[i] == pytest.approx(ci.forces.fy[0], rel=2e-4)

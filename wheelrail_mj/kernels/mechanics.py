@@ -423,7 +423,8 @@ def contact_mechanics(
     from wheelrail_mj.mechanics.creepage import V_MIN
 
     vm = V_MIN if v_min is None else v_min
-    if resolve_backend(backend) == "numpy" or np.ndim(nu) != 0:
+    per_contact = any(np.ndim(x) != 0 for x in (nu, G, E_wheel, nu_wheel, E_rail, nu_rail))
+    if resolve_backend(backend) == "numpy" or per_contact:  # per-contact materials: numpy
         return _numpy_path(v_material, omega, T, v_forward, normal_force,
                            curvature_wheel_rolling, curvature_wheel_lateral,
                            curvature_rail_lateral, E_wheel, nu_wheel, E_rail, nu_rail, G, nu,
