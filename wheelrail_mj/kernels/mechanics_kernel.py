@@ -99,6 +99,8 @@ N_PAR = 18
 G_STEP, G_STEPX, G_PZ, G_W, G_WX, G_WY, G_Y, G_ROT = range(8)
 #: as fastsim._ON_BOUND: |t| ≥ (1 − this) g at the previous element means it was slipping
 _ON_BOUND = 1.0e-9
+#: as fastsim._SMALL_TURN: smaller increments keep the traction's direction
+_SMALL_TURN = 1.0e-12
 #: as fastsim._Z_MAX: cap of the slip-zone decay exponent
 _Z_MAX = 300.0
 
@@ -167,8 +169,9 @@ def _fastsim_one(xi_x, xi_y, xi_sp, N, a, b, c11, c22, c23, G, mu, grid, tiny_ax
             turned = False
             if m > g and rot >= 0.0 and i > 0:  # slipping at i: and at i - 1?
                 pn = math.sqrt(p0 * p0 + p1 * p1)
-                if pn >= (1.0 - _ON_BOUND) * (grid[G_PZ, i - 1, j] * load):
-                    dn = math.sqrt(d0 * d0 + d1 * d1)
+                dn = math.sqrt(d0 * d0 + d1 * d1)
+                if pn >= (1.0 - _ON_BOUND) * (grid[G_PZ, i - 1, j] * load) and \
+                        dn > _SMALL_TURN * pn:
                     z = dn * (rot * inv_load)
                     u0, u1 = _rotated(p0, p1, pn, d0, d1, dn, math.exp(min(z, _Z_MAX)), g,
                                       tiny_traction)

@@ -38,8 +38,8 @@ first-order sequence toward it: the 0.612 of Kalker's coarse grid is its discret
 error, not the theory's value; the exact theory of the case is 0.6074). The default 12 × 10
 strips give 0.6454 with the rotation, 0.6537 with the projection; over 126 contacts of
 benchmarks/bench_fastsim.py (a/b 0.5 to 2, creepage and spin combinations, 0.2 to 4 μN) the
-largest error of |F| falls from 22 % to 4.5 % (mean 1.3 % to 0.4 %) at about twice the cost of
-the compiled step.
+largest error of |F| falls from 22 % to 4.5 % (mean 1.3 % to 0.4 %); the compiled kernel costs
+2 to 3.6 times as much (benchmarks/RESULTS.md), a whole step of a vehicle not measurably more.
 
 Discretisations (``FastsimParams.scheme``), both in coordinates scaled by a and b, so one grid
 serves every contact:
@@ -80,6 +80,9 @@ SLIP_UPDATES = ("rotation", "projection")
 #: |t| ≥ (1 − this) g at the previous element: it was slipping (projection leaves |t| = g to
 #: rounding, adhesion below it)
 _ON_BOUND = 1.0e-9
+#: increments |d| ≤ this |p| turn the traction by less than this: it keeps its direction (the
+#: rotation formula needs d's direction)
+_SMALL_TURN = 1.0e-12
 #: cap of the slip-zone decay exponent (exp(300) is finite; beyond, the turn is complete)
 _Z_MAX = 300.0
 _TINY_TRACTION = 1.0e-30  # [Pa]: keeps g/|p| finite where p = 0
@@ -288,7 +291,8 @@ def fastsim(
         m += _TINY_TRACTION
         if turn:
             # slipping here and at the previous element: the exact slip-zone direction
-            use = (m > g[i]) & (pn >= on_bound_g[i - 1]) & can_turn[i]
+            use = (m > g[i]) & (pn >= on_bound_g[i - 1]) & can_turn[i] & (
+                dn[i] > _SMALL_TURN * pn)
         np.divide(g[i], m, out=m)
         np.minimum(m, 1.0, out=m)
         np.multiply(t, m, out=t)
