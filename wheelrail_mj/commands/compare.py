@@ -181,8 +181,13 @@ def run_native(
     )
     track = vehicle.track
     mujoco.mj_kinematics(m, d)
-    # Lateral displacement is measured from the reference (centred) pose, before the offset.
-    y_nominal = track.local_frame(np.array(d.site_xpos[sites])).to_local(d.site_xpos[sites])[:, 1]
+    # Lateral displacement is measured from the reference (centred, upright) pose, before the
+    # offset, along the horizontal lateral of {IC}: a centred vehicle rolled with the cant keeps
+    # it as its IC2-coordinate (as simulation._design_lateral_position explains)
+    x_ref = np.array(d.site_xpos[sites])
+    fr_ref = track.local_frame(x_ref)
+    rel = x_ref - fr_ref.origin
+    y_nominal = -np.sin(fr_ref.heading) * rel[:, 0] + np.cos(fr_ref.heading) * rel[:, 1]
     ql = _root_lateral_qpos(m)
     if lateral and ql >= 0:
         d.qpos[ql] += lateral
