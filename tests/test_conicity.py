@@ -201,3 +201,26 @@ def test_conicity_command_says_which_amplitudes_leave_the_table(tmp_path, capsys
         assert np.isnan(float(r["tan_gamma_e"])) != computed
         assert (r["note"] == "") == computed
     assert "22 of 66 amplitudes (from 5.4 mm)" in cap.err and "5.363 mm" in cap.err
+
+
+def test_delta_r_with_a_second_equilibrium_says_so():
+    # Δr = 0.3 y − 0.002 exp(−((y − 3 mm)/0.6 mm)²) changes sign three times (a dip on one
+    # side: two equilibria, S has two wells, about y = 0 and y = 3.5 mm). The centre is the
+    # centred wheelset's well (y = 0). No NaN is silent: an amplitude whose every swing about
+    # it passes the other equilibrium says so; the others are computed (finite, positive, and
+    # below the cone's 0.15 = λ of the undisturbed Δr = 2λ y, since the dip lowers Δr: the
+    # restoring force is weaker and the period longer), small ones at the cone's value (the
+    # dip is out of their reach: 1e-3).
+    from wheelrail_mj.conicity import conicity_analysis
+
+    y = np.linspace(-8e-3, 8e-3, 161)
+    dr = 0.3 * y - 0.002 * np.exp(-(((y - 3e-3) / 0.6e-3) ** 2))
+    assert np.count_nonzero(np.diff(np.sign(dr)) != 0) == 3
+    res = conicity_analysis(y, dr, np.arange(1.0, 7.6, 0.5) * 1e-3)
+    for t, note in zip(res.tan_gamma_e, res.notes, strict=True):
+        if np.isnan(t):
+            assert "changes sign again" in note or "supports amplitudes up to" in note, note
+        else:
+            assert note == "" and 0.0 < t < 0.15
+    assert np.isfinite(res.tan_gamma_e).sum() >= 5 and np.isnan(res.tan_gamma_e).sum() >= 1
+    assert res.tan_gamma_e[0] == pytest.approx(0.15, rel=1e-3)

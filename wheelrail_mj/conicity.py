@@ -127,16 +127,26 @@ def _check_table(y: np.ndarray, dr: np.ndarray, amp: np.ndarray) -> None:
         raise ValueError(f"equivalent_conicity: amplitudes must be finite and > 0; got {amp!r}")
 
 
+def _first_crossing(S, level: float, start: float, stop: float) -> float:
+    """The first q from ``start`` toward ``stop`` with S(q) = level (S(start) < level)."""
+    q = np.linspace(start, stop, 400)
+    above = np.flatnonzero(S(q) >= level)
+    if above.size == 0:
+        return stop
+    i = int(above[0])
+    if i == 0:
+        return start
+    return brentq(lambda v: float(S(v)) - level, q[i - 1], q[i], xtol=1e-15, rtol=1e-14)
+
+
 def _max_amplitude(y: np.ndarray, S, y_min: float) -> tuple[float, str]:
-    """The largest supported ŷ and the table end that limits it ("first"/"last")."""
+    """The largest supported ŷ and the table end that limits it ("first"/"last"): the swing
+    from the lower-energy end to the first point beyond the centre at the same S."""
     lo, hi = float(y[0]), float(y[-1])
     s_lo, s_hi = float(S(lo)), float(S(hi))
-    if s_lo <= s_hi:  # the first row is the lower-energy end: the swing from it
-        far = brentq(lambda q: float(S(q)) - s_lo, y_min, hi, xtol=1e-15, rtol=1e-14) \
-            if s_hi > s_lo else hi
-        return 0.5 * (far - lo), "first"
-    far = brentq(lambda q: float(S(q)) - s_hi, lo, y_min, xtol=1e-15, rtol=1e-14)
-    return 0.5 * (hi - far), "last"
+    if s_lo <= s_hi:
+        return 0.5 * (_first_crossing(S, s_lo, y_min, hi) - lo), "first"
+    return 0.5 * (hi - _first_crossing(S, s_hi, y_min, lo)), "last"
 
 
 def conicity_analysis(
@@ -160,9 +170,13 @@ def conicity_analysis(
         )
     S = _antiderivative(y, dr)
     lo, hi = float(y[0]), float(y[-1])
-    # the centre of the motion: the minimum of S (where Δr changes sign)
+    # the centre of the motion: the minimum of S (Δr from − to +) nearest to y = 0, the
+    # centred wheelset (a measured Δr can cross zero again: another equilibrium)
     fine = np.linspace(lo, hi, 20 * y.size)
-    y_min = float(fine[np.argmin(S(fine))])
+    s_fine = S(fine)
+    wells = np.flatnonzero((s_fine[1:-1] <= s_fine[:-2]) & (s_fine[1:-1] < s_fine[2:])) + 1
+    y_min = float(fine[wells[np.argmin(np.abs(fine[wells]))]] if wells.size
+                  else fine[np.argmin(s_fine)])
     a_max, end = _max_amplitude(y, S, y_min)
     nodes, weights = np.polynomial.legendre.leggauss(GAUSS_POINTS)
     theta = 0.5 * np.pi * (nodes + 1.0)  # θ in (0, π)
@@ -172,9 +186,16 @@ def conicity_analysis(
     notes = []
     scale = float(np.abs(S(y)).max())
     for k, a in enumerate(amp):  # loop over amplitudes (a table study, not per-step code)
-        y1 = _lower_turning_point(S, lo, hi, a, y_min, scale)
+        roots = _turning_point_candidates(S, lo, hi, a, y_min, scale)
+        # the swing between y1 and y1 + 2ŷ needs C − S > 0 inside (ψ² > 0): the first
+        # candidate for which it holds (a non-monotonic Δr can give others)
+        y1 = next((r for r in roots if _swing_is_open(S, r, a)), None)
         if y1 is None:
-            notes.append(_why_not(a, a_max, end, y, S))
+            notes.append(_why_not(a, a_max, end, y, S) if not roots else
+                         f"amplitude {a * 1e3:.4g} mm: every swing of this amplitude about "
+                         f"the centre y = {y_min * 1e3:.3g} mm passes a point where Δr changes "
+                         "sign again (another equilibrium), so the motion is not one "
+                         "oscillation; check the table")
             continue
         ym = y1 + a
         C = float(S(y1))
@@ -189,37 +210,44 @@ def conicity_analysis(
                           notes=tuple(notes), max_amplitude=a_max)
 
 
-def _lower_turning_point(S, lo: float, hi: float, a: float, y_min: float,
-                         scale: float) -> float | None:
-    """y1 with S(y1) = S(y1 + 2ŷ) and y1 < centre < y1 + 2ŷ inside the table, or None.
+def _swing_is_open(S, y1: float, a: float) -> bool:
+    """C − S(y) ≥ 0 on the swing (y1, y1 + 2ŷ), C = S(y1) (to 1e-12 of C's scale)."""
+    q = np.linspace(y1, y1 + 2.0 * a, 201)[1:-1]
+    C = float(S(y1))
+    return bool(np.all(S(q) <= C + 1e-12 * max(abs(C), 1e-30)))
+
+
+def _turning_point_candidates(S, lo: float, hi: float, a: float, y_min: float,
+                              scale: float) -> list[float]:
+    """The y1 with S(y1) = S(y1 + 2ŷ) and y1 < centre < y1 + 2ŷ inside the table, in order.
 
     g(y1) = S(y1 + 2ŷ) − S(y1) increases with y1 where Δr does; a measured Δr need not be
-    monotonic, so the root is bracketed on a scan of the admissible y1 rather than only at
+    monotonic, so the roots are bracketed on a scan of the admissible y1 rather than only at
     the ends."""
     room = hi - lo - 2.0 * a
     if room < -1e-12 * (hi - lo):
-        return None
+        return []
 
     def g(y1: float) -> float:
         return float(S(y1 + 2.0 * a) - S(y1))
 
     if room <= 1e-12 * (hi - lo):  # the amplitude spans the whole table
-        return lo if abs(g(lo)) <= 1e-9 * scale else None
+        return [lo] if abs(g(lo)) <= 1e-9 * scale else []
     # the swing must contain the centre: y_min − 2ŷ < y1 < y_min
     left, right = max(lo, y_min - 2.0 * a), min(hi - 2.0 * a, y_min)
     if not left < right:
-        return None
+        return []
     grid = np.linspace(left, right, 64)
     gv = np.array([g(v) for v in grid])
-    if gv[0] == 0.0:
-        return float(grid[0])
-    change = np.flatnonzero(np.sign(gv[:-1]) * np.sign(gv[1:]) <= 0)
-    if change.size == 0:
-        return None
-    i = int(change[0])
-    if gv[i + 1] == 0.0:
-        return float(grid[i + 1])
-    return brentq(g, grid[i], grid[i + 1], xtol=1e-15, rtol=1e-14)
+    roots = []
+    for i in range(grid.size - 1):
+        if gv[i] == 0.0:
+            roots.append(float(grid[i]))
+        elif gv[i] * gv[i + 1] < 0.0:
+            roots.append(brentq(g, grid[i], grid[i + 1], xtol=1e-15, rtol=1e-14))
+    if gv[-1] == 0.0:
+        roots.append(float(grid[-1]))
+    return roots
 
 
 def _why_not(a: float, a_max: float, end: str, y: np.ndarray, S) -> str:
