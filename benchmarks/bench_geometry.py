@@ -108,7 +108,7 @@ def main() -> None:
         print(f"geometry solve [{backend}], 12 wheels, warm: {warm:.1f} µs  "
               f"(ratio to mj_step {warm / step:.1f})")
     prev = geo.solve_contact_packed(S, x0, RG0)
-    bufs = geo._new_packed(S.n)
+    bufs = geo.new_packed(S.n)
     packed = median_us(lambda: geo.solve_contact_packed(S, x1, RG1, prev[1], out=bufs))
     print(f"geometry solve [numba, packed per-step entry point], warm: {packed:.1f} µs  "
           f"(ratio to mj_step {packed / step:.1f})")

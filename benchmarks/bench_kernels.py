@@ -79,7 +79,7 @@ def main() -> None:
     x1, RG1 = _poses(st, 1e-5)
     prev = {b: geo.solve_contact(S, x0, RG0, backend=b) for b in ("numpy", "numba")}
     packed_prev = geo.solve_contact_packed(S, x0, RG0)
-    bufs = geo._new_packed(S.n)
+    bufs = geo.new_packed(S.n)
     cp = prev["numpy"]
     n = S.n
     # per-step mechanics inputs from the solved contacts (plausible kinematics at 20 m/s)

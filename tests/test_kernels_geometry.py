@@ -75,7 +75,7 @@ def test_packed_entry_point_and_buffers(setup):
     rng = np.random.default_rng(5)
     x, RG = _poses(setup, rng, 6)
     S = _replicate(setup.surfaces, 6)
-    bufs = [g._new_packed(12), g._new_packed(12)]
+    bufs = [g.new_packed(12), g.new_packed(12)]
     prev = g.solve_contact_packed(S, x, RG, out=bufs[0])
     cur = g.solve_contact_packed(S, x + [0.0, 1e-5, 0.0], RG, prev[1], out=bufs[1])
     assert cur[0] is bufs[1][0]

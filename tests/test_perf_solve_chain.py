@@ -1,6 +1,7 @@
 """The sparse solve's chain-wise kernel (``_solver_sparse.solve_system_chain``, the fast path's
-solve) against the kernel it replaced (``solve_system_sparse``, the previous round's Woodbury
-solve, itself tested against the dense-H kernel in test_perf_paths.py) on the same inputs,
+solve) against the kernel it replaced (``solve_system_sparse``, the plain Woodbury solve kept as
+the test oracle in tests/sparse_oracle.py, itself tested against the dense-H kernel in
+test_perf_paths.py) on the same inputs,
 and the common step's one-call solve (``solve_common``: inputs, solve, scatter) against the
 same with its inputs formed in numpy: the same equations in another order of floating-point
 operations (issue 7, accuracy not traded)."""
@@ -14,6 +15,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from sparse_oracle import solve_system_sparse
 
 from wheelrail_mj import _solver_sparse as sp
 from wheelrail_mj import solver as solver_mod
@@ -73,7 +75,7 @@ def _close(a: np.ndarray, b: np.ndarray) -> bool:
 
 def _compare(args: list) -> None:
     copies = [[x.copy() if isinstance(x, np.ndarray) else x for x in args] for _ in range(2)]
-    s1, d1 = sp.solve_system_sparse(*copies[0])
+    s1, d1 = solve_system_sparse(*copies[0])
     s2, d2 = sp.solve_system_chain(*copies[1])
     assert _close(s2, s1)
     assert _close(d2, d1)
@@ -115,7 +117,7 @@ def _check_common(c: dict) -> None:
     inputs and the scatter in numpy."""
     n = c["eps"].size
     args = _chain_args(c)
-    s1, d1 = sp.solve_system_sparse(*[x.copy() if isinstance(x, np.ndarray) else x
+    s1, d1 = solve_system_sparse(*[x.copy() if isinstance(x, np.ndarray) else x
                                       for x in args])
     cc = {k: x.copy() if isinstance(x, np.ndarray) else x for k, x in c.items()}
     dq, negative = sp.solve_common(*cc.values())

@@ -29,8 +29,27 @@ from __future__ import annotations
 
 import numpy as np
 
-from ._numba import AVAILABLE  # noqa: F401 - re-exported: solver checks _jit.AVAILABLE
-from ._numba import jit as _jit
+from .jit import AVAILABLE  # noqa: F401 - re-exported: solver checks _jit.AVAILABLE
+from .jit import jit as _jit
+from .kernels.layout import (
+    M_A,
+    M_B,
+    M_EPS,
+    M_K11,
+    M_K22,
+    M_K23,
+    M_K33,
+    M_SPEED,
+    M_XI_X,
+    O_CURV,
+    O_GAP,
+    O_P,
+    O_Q,
+    O_R,
+    O_T,
+    O_TANA,
+    O_W,
+)
 
 # creep_theta's stiff-mode guard θ = max(θ_min, 1 − THETA_GUARD / x) (solver.creep_theta)
 THETA_GUARD = 2.0
@@ -255,10 +274,7 @@ def apply_kernel(xfrc, carrier, wheel, rc, rw, fN, ft, mz):
 # ---------------------------------------------------------------------------------------------
 # Per-step glue of the fast path: the frame transforms, the tread/flange selection and the
 # flange force, each one compiled call on the packed arrays of the contact kernels (column
-# layout: wheelrail_mj.kernels.geometry_kernel O_*), instead of ~10 small numpy calls each.
-# Packed columns used here (geometry_kernel): Q 2..4, P 5..7, gap 8, T 9..17, R 18..26, tan α 27,
-# curvatures 30..32 (wheel rolling, wheel lateral, rail lateral).
-_O_W, _O_Q, _O_P, _O_GAP, _O_T, _O_R, _O_TANA, _O_CURV = 0, 2, 5, 8, 9, 18, 27, 30
+# layout: wheelrail_mj.kernels.layout O_*), instead of ~10 small numpy calls each.
 
 
 @_jit
@@ -296,7 +312,7 @@ def tread_select_kernel(packed, cand_w, cand_g, has_wf, side, bound, w_sel, bad)
     n = packed.shape[0]
     count = 0
     for i in range(n):
-        w = packed[i, _O_W]
+        w = packed[i, O_W]
         w_sel[i] = w
         bad[i] = False
         if not has_wf[i] or not (w * side[i] < bound[i]):
@@ -331,19 +347,19 @@ def world_rows_kernel(packed, R, origin, x_site, frame_R, Qw, Pw, Tw, Rw, cos_a,
             q = origin[i, c]
             p = origin[i, c]
             for j in range(3):
-                q += packed[i, _O_Q + j] * R[i, j, c]
-                p += packed[i, _O_P + j] * R[i, j, c]
+                q += packed[i, O_Q + j] * R[i, j, c]
+                p += packed[i, O_P + j] * R[i, j, c]
             Qw[i, c] = q
             Pw[i, c] = p
             for r in range(3):
                 t = 0.0
                 u = 0.0
                 for j in range(3):
-                    t += packed[i, _O_T + 3 * r + j] * R[i, j, c]
-                    u += packed[i, _O_R + 3 * r + j] * R[i, j, c]
+                    t += packed[i, O_T + 3 * r + j] * R[i, j, c]
+                    u += packed[i, O_R + 3 * r + j] * R[i, j, c]
                 Tw[i, r, c] = t
                 Rw[i, r, c] = u
-        ta = packed[i, _O_TANA]
+        ta = packed[i, O_TANA]
         cos_a[i] = 1.0 / np.sqrt(1.0 + ta * ta)
         for c in range(3):
             pt[i, c] = Qw[i, c]
@@ -389,17 +405,17 @@ def flange_kernel(fp, R, origin, has, wf, xipos, cvel, subtree_com, body_rootid,
         nf1 = 0.0
         nf2 = 0.0
         for j in range(3):
-            nf0 += fp[i, _O_R + 6 + j] * R[i, j, 0]
-            nf1 += fp[i, _O_R + 6 + j] * R[i, j, 1]
-            nf2 += fp[i, _O_R + 6 + j] * R[i, j, 2]
+            nf0 += fp[i, O_R + 6 + j] * R[i, j, 0]
+            nf1 += fp[i, O_R + 6 + j] * R[i, j, 1]
+            nf2 += fp[i, O_R + 6 + j] * R[i, j, 2]
         for c in range(3):
             q = origin[i, c]
             for j in range(3):
-                q += fp[i, _O_Q + j] * R[i, j, c]
+                q += fp[i, O_Q + j] * R[i, j, c]
             Qf[i, c] = q
-        ta = fp[i, _O_TANA]
+        ta = fp[i, O_TANA]
         cosa = 1.0 / np.sqrt(1.0 + ta * ta)
-        pen = -fp[i, _O_GAP] * cosa if has[i] else 0.0
+        pen = -fp[i, O_GAP] * cosa if has[i] else 0.0
         # material point of the wheel (m) and frozen point of the carrier (f) at Qf
         vm0, vm1, vm2 = _point_velocity(cvel, subtree_com, body_rootid, wheel[i], Qf[i])
         vf0, vf1, vf2 = _point_velocity(cvel, subtree_com, body_rootid, carrier[i], Qf[i])
@@ -464,24 +480,24 @@ def creep_inputs_kernel(vQ, omega3, Tw, v_mat, omega):
 @_jit
 def creep_outputs_kernel(mo, C, kal, xi, speed, eps, a, b):
     """The creep terms the solve and the record read from the mechanics kernel's rows ``mo``
-    (columns mechanics_kernel.M_*: ξ 0..2, V 3, a 4, b 5, ε 13, k11 k22 k23 k33 14..17): the
-    (n, 3, 3) creep-coefficient blocks C of (1.30) and copies of the rest."""
+    (columns M_* of wheelrail_mj.kernels.layout): the (n, 3, 3) creep-coefficient blocks C of
+    (1.30) and copies of the rest."""
     for i in range(mo.shape[0]):
         for r in range(3):
-            xi[i, r] = mo[i, r]
+            xi[i, r] = mo[i, M_XI_X + r]
             for c in range(3):
                 C[i, r, c] = 0.0
         for k in range(4):
-            kal[i, k] = mo[i, 14 + k]
-        speed[i] = mo[i, 3]
-        a[i] = mo[i, 4]
-        b[i] = mo[i, 5]
-        eps[i] = mo[i, 13]
-        C[i, 0, 0] = mo[i, 14]
-        C[i, 1, 1] = mo[i, 15]
-        C[i, 1, 2] = mo[i, 16]
-        C[i, 2, 1] = -mo[i, 16]
-        C[i, 2, 2] = mo[i, 17]
+            kal[i, k] = mo[i, M_K11 + k]
+        speed[i] = mo[i, M_SPEED]
+        a[i] = mo[i, M_A]
+        b[i] = mo[i, M_B]
+        eps[i] = mo[i, M_EPS]
+        C[i, 0, 0] = mo[i, M_K11]
+        C[i, 1, 1] = mo[i, M_K22]
+        C[i, 1, 2] = mo[i, M_K23]
+        C[i, 2, 1] = -mo[i, M_K23]
+        C[i, 2, 2] = mo[i, M_K33]
 
 
 def row_chains(row_body, body_dofadr, body_dofnum, body_parentid, dof_parentid):
@@ -553,7 +569,7 @@ def prepare_rows_kernel(packed, R, origin, x_site, frame_R, cdof, subtree_com, b
         for c in range(3):
             v_mat[i, c] = a0 * Tw[i, 0, c] + a1 * Tw[i, 1, c]
             omega[i, c] = a2 * Tw[i, 2, c]
-            curv[c, i] = packed[i, _O_CURV + c]
+            curv[c, i] = packed[i, O_CURV + c]
 
 
 @_jit
@@ -588,33 +604,6 @@ def apply_contact_kernel(xfrc, carrier, wheel, Qw, xipos, lam, F, nw, Tw):
         xfrc[w, 3] += rw1 * ft2 - rw2 * ft1 + F[i, 2] * Tw[i, 2, 0]
         xfrc[w, 4] += rw2 * ft0 - rw0 * ft2 + F[i, 2] * Tw[i, 2, 1]
         xfrc[w, 5] += rw0 * ft1 - rw1 * ft0 + F[i, 2] * Tw[i, 2, 2]
-
-
-@_jit
-def drive_kick_kernel(jacp, R, minv_solve_rhs):
-    """The forward drive's row J = t · J_B (ConstantSpeedDrive.kick): ``t`` the tangent IC1 =
-    R[0, 0] of the drive body's local frame, J_B (3, nv) its point Jacobian; written into
-    ``minv_solve_rhs`` (1, nv), the right-hand side of mj_solveM."""
-    for j in range(jacp.shape[1]):
-        minv_solve_rhs[0, j] = (R[0, 0, 0] * jacp[0, j] + R[0, 0, 1] * jacp[1, j]
-                                + R[0, 0, 2] * jacp[2, j])
-
-
-@_jit
-def drive_apply_kernel(J, minv_jt, qvel, speed):
-    """The least impulsive change ``Δq̇ = M⁻¹Jᵀ (V − J q̇) / (J M⁻¹ Jᵀ)`` applied to qvel in place
-    (J, M⁻¹Jᵀ (1, nv)); returns the impulse λ [N s], NaN where J M⁻¹ Jᵀ ≤ 0 (nothing done)."""
-    a = 0.0
-    jq = 0.0
-    for j in range(J.shape[1]):
-        a += J[0, j] * minv_jt[0, j]
-        jq += J[0, j] * qvel[j]
-    if not a > 0.0:
-        return np.nan
-    lam = (speed - jq) / a
-    for j in range(J.shape[1]):
-        qvel[j] += minv_jt[0, j] * lam
-    return lam
 
 
 @_jit
@@ -761,13 +750,13 @@ def second_rows_kernel(fp, idx, R, origin, carrier, wheel, x_site, frame_R, cdof
             q = origin[i, c]
             nn = 0.0
             for j in range(3):
-                q += fp[i, _O_Q + j] * R[i, j, c]
-                nn += fp[i, _O_R + 6 + j] * R[i, j, c]
+                q += fp[i, O_Q + j] * R[i, j, c]
+                nn += fp[i, O_R + 6 + j] * R[i, j, c]
             Q[k, c] = q
             normal[k, c] = nn
-        ta = fp[i, _O_TANA]
+        ta = fp[i, O_TANA]
         ca = 1.0 / np.sqrt(1.0 + ta * ta)
-        gap[k] = fp[i, _O_GAP] * ca
+        gap[k] = fp[i, O_GAP] * ca
         body[k] = carrier[i]
         body[4 * m + k] = carrier[i]
         for c in range(3):
@@ -783,7 +772,7 @@ def second_rows_kernel(fp, idx, R, origin, carrier, wheel, x_site, frame_R, cdof
             dirs[r, a] = 1.0
         if use_droll and droll[i] != 0.0:
             any_rate = True
-            coef[k] = -droll[i] * (fp[i, _O_Q + 1] + ta * fp[i, _O_Q + 2]) * ca
+            coef[k] = -droll[i] * (fp[i, O_Q + 1] + ta * fp[i, O_Q + 2]) * ca
     rows = np.zeros((5 * m, nv))
     point_rows_kernel(cdof, subtree_com, body_rootid, body_dofadr, body_dofnum, body_parentid,
                       dof_parentid, body, pts, dirs, rot, rows, False)

@@ -417,8 +417,8 @@ def contact_at(
     if resolve_backend(backend) == "numba":
         from wheelrail_mj.kernels import geometry_kernel as gk
 
-        kd = _kernel_data(S)
-        out, cw, cg = _new_packed(n)
+        kd = kernel_data(S)
+        out, cw, cg = new_packed(n)
         gk.contact_at_kernel(kd.pairs, kd.WC, kd.RC, np.ascontiguousarray(x),
                              np.ascontiguousarray(RG), np.ascontiguousarray(w), out, cw, cg)
         return unpack_contact(out, cw, cg)
@@ -834,7 +834,7 @@ def _coeff_rows(DT: np.ndarray) -> np.ndarray:
     return C
 
 
-def _kernel_data(S: ContactSurfaces) -> _KernelData:
+def kernel_data(S: ContactSurfaces) -> _KernelData:
     kd = S.__dict__.get("_kernel_data")
     if kd is not None:
         return kd
@@ -868,7 +868,7 @@ def _kernel_data(S: ContactSurfaces) -> _KernelData:
     return kd
 
 
-def _new_packed(n: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+def new_packed(n: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     from wheelrail_mj.kernels.geometry_kernel import N_OUT
 
     return (np.empty((n, N_OUT)), np.empty((n, MAX_CANDIDATES)), np.empty((n, MAX_CANDIDATES)))
@@ -916,9 +916,9 @@ def solve_contact_packed(
     from wheelrail_mj.kernels import geometry_kernel as gk
 
     S = surfaces
-    kd = _kernel_data(S)
+    kd = kernel_data(S)
     if out is None:
-        out = _new_packed(S.n)
+        out = new_packed(S.n)
     if not _compiled:
         announce_compile(gk.__file__, "contact kernels", 15)
         _compiled = True

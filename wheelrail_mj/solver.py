@@ -144,6 +144,7 @@ from wheelrail_mj import _solver_sparse as _sp
 from wheelrail_mj import contact_jump as _cj
 from wheelrail_mj import geometry as _geometry_mod
 from wheelrail_mj import second_contact as _sc
+from wheelrail_mj.kernels.layout import O_ANGLE, O_NCAND, O_VALID
 
 # Velocity-level stabilisation gain β of h1 (1.4): the step's normal rows hold
 # J_n v⁺ = −β g / h. That is MuJoCo's reference acceleration J a = −b J v − k g integrated by
@@ -621,7 +622,7 @@ class WheelRailSolver:
         """The packed path's buffers and constants (a dict), or False where it does not apply
         (a geometry object without the packed entry points, or the numpy backend)."""
         geo = self.geometry
-        if not (hasattr(geo, "solve_contact_packed") and hasattr(geo, "_kernel_data")
+        if not (hasattr(geo, "solve_contact_packed") and hasattr(geo, "kernel_data")
                 and getattr(geo, "resolve_backend", lambda _b: "")(None) == "numba"):
             return False
         from wheelrail_mj.kernels import geometry_kernel as gk
@@ -633,10 +634,10 @@ class WheelRailSolver:
         wf = self.flange_w_fixed
         alignment = getattr(v.track, "alignment", None)
         return dict(
-            gk=gk, kd=geo._kernel_data(self.surfaces),
+            gk=gk, kd=geo.kernel_data(self.surfaces),
             # the search alternates between two output sets: the previous one is the warm start
-            bufs=[geo._new_packed(n), geo._new_packed(n)],
-            tread=geo._new_packed(n), fl=geo._new_packed(n),
+            bufs=[geo.new_packed(n), geo.new_packed(n)],
+            tread=geo.new_packed(n), fl=geo.new_packed(n),
             side=side, has_wf=np.isfinite(wf), any_wf=bool(np.isfinite(wf).any()),
             bound=np.ascontiguousarray(FLANGE_ZONE_FRACTION * wf * side),
             w_sel=np.zeros(n), bad=np.zeros(n, dtype=np.bool_),
@@ -700,8 +701,7 @@ class WheelRailSolver:
         out = bufs[1] if warm is not None and warm.candidate_w is bufs[0][1] else bufs[0]
         packed, cw, cg = self.geometry.solve_contact_packed(
             self.surfaces, x_loc, RG_loc, None if warm is None else warm.candidate_w, out=out)
-        gk = g["gk"]
-        if not (packed[:, gk.O_VALID] != 0.0).all():
+        if not (packed[:, O_VALID] != 0.0).all():
             # a minimum the scan's grid missed (next to a fold of the gap): look again, on
             # ContactPoint copies (this step then takes the unpacked path)
             cp = self.geometry.unpack_contact(packed.copy(), cw.copy(), cg.copy())
@@ -732,10 +732,9 @@ class WheelRailSolver:
         if cp is None or cp.candidate_w is not cw:
             cp = g[key] = self.geometry.unpack_contact(packed, cw, cg)
             return cp
-        gk = g["gk"]
         # ContactPoint is frozen for its users; these two are this buffer's own derived copies
-        object.__setattr__(cp, "n_candidates", packed[:, gk.O_NCAND].astype(np.intp))
-        object.__setattr__(cp, "valid", packed[:, gk.O_VALID] != 0.0)
+        object.__setattr__(cp, "n_candidates", packed[:, O_NCAND].astype(np.intp))
+        object.__setattr__(cp, "valid", packed[:, O_VALID] != 0.0)
         return cp
 
     def _derail_off_rail(self, d: mujoco.MjData, valid: np.ndarray) -> None:
@@ -794,13 +793,13 @@ class WheelRailSolver:
             if packed is not None:
                 g = self._geo
                 if "pair_bufs" not in g:
-                    g["pair_bufs"] = (self.geometry._new_packed(self.n),
-                                      self.geometry._new_packed(self.n))
+                    g["pair_bufs"] = (self.geometry.new_packed(self.n),
+                                      self.geometry.new_packed(self.n))
                 bm, b2 = g["pair_bufs"]
                 rows_m = self._contact_at_packed(x_loc, RG_loc, pairs.main_w, bm)
                 self._contact_at_packed(x_loc, RG_loc, w2, b2)
                 f2 = self._pair_unpacked(b2)
-                angle_m = rows_m[:, g["gk"].O_ANGLE]
+                angle_m = rows_m[:, O_ANGLE]
             else:
                 fm = self.geometry.contact_at(self.surfaces, x_loc, RG_loc, pairs.main_w)
                 f2 = self.geometry.contact_at(self.surfaces, x_loc, RG_loc, w2)
@@ -846,9 +845,8 @@ class WheelRailSolver:
         if f2 is None or f2.candidate_w is not buf[1]:
             f2 = g["f2"] = self.geometry.unpack_contact(*buf)
             return f2
-        gk = g["gk"]
-        object.__setattr__(f2, "n_candidates", buf[0][:, gk.O_NCAND].astype(np.intp))
-        object.__setattr__(f2, "valid", buf[0][:, gk.O_VALID] != 0.0)
+        object.__setattr__(f2, "n_candidates", buf[0][:, O_NCAND].astype(np.intp))
+        object.__setattr__(f2, "valid", buf[0][:, O_VALID] != 0.0)
         return f2
 
     def _pair_tail_fast(self, pairs: _sc.ContactPairs, angle_m, angle_2, w_least):

@@ -769,8 +769,8 @@ def parse_kv(text: str) -> dict[str, str]:
 # so it runs as one compiled loop when numba is installed. The numpy code above stays the
 # reference (``Alignment.local_frame(..., fast=False)``); both solve the same equations to the
 # same Newton tolerance, so they agree to round-off.
-from ._numba import AVAILABLE as _NUMBA  # noqa: E402 - the fast path's section
-from ._numba import jit as _jit  # noqa: E402
+from .jit import AVAILABLE as _NUMBA  # noqa: E402 - the fast path's section
+from .jit import jit as _jit  # noqa: E402
 
 
 @_jit

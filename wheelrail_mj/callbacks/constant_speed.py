@@ -220,12 +220,12 @@ class ConstantSpeedDrive:
         nv = model.nv
         alignment = getattr(self.vehicle.track, "alignment", None)
         frames = alignment if hasattr(alignment, "frames_into") else None
-        from wheelrail_mj import _solver_jit
+        from wheelrail_mj.callbacks import drive_kernels
 
         return (model, int(self.spec.body_id), frames, np.zeros((3, nv)), np.zeros((1, nv)),
                 np.zeros((1, nv)), np.zeros(1), np.zeros(1), np.zeros((1, 3)),
                 np.zeros((1, 3, 3)), np.zeros(1), np.zeros(1), np.zeros(1),
-                _solver_jit if _solver_jit.AVAILABLE else None)
+                drive_kernels if drive_kernels.AVAILABLE else None)
 
     def fused(self) -> bool:
         """Whether :meth:`kick` can run inside the step (forward mode: only qvel is set; the

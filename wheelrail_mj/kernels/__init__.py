@@ -18,7 +18,7 @@ Geometry (§1.2.1), :mod:`wheelrail_mj.geometry`::
 
     packed, cand_w, cand_g = solve_contact_packed(surfaces, x, RG, warm_w, out=bufs)
     # x (n, 3), RG (n, 3, 3) float64 C-contiguous; warm_w = previous cand_w or None;
-    # bufs = geometry._new_packed(n), double-buffered (out must not alias warm_w);
+    # bufs = geometry.new_packed(n), double-buffered (out must not alias warm_w);
     # columns of packed: geometry_kernel.O_* (w, ϑ, Q, P, gap, T (9), R (9), tan α, γ, r,
     # κ_wheel_rolling, κ_wheel_lateral, κ_rail_lateral, valid, n_candidates);
     # unpack_contact(packed, cand_w, cand_g) gives the ContactPoint (views).

@@ -24,6 +24,25 @@ import math
 import numpy as np
 from numba import njit
 
+from wheelrail_mj.kernels.layout import (  # noqa: F401 - the packed output columns
+    N_OUT,
+    O_ANGLE,
+    O_CRL,
+    O_CWL,
+    O_CWR,
+    O_GAP,
+    O_NCAND,
+    O_P,
+    O_Q,
+    O_R,
+    O_RADIUS,
+    O_T,
+    O_TANA,
+    O_THETA,
+    O_VALID,
+    O_W,
+)
+
 # per-pair parameter columns (``pair_params``)
 P_WLO, P_WINVH, P_WH, P_WLAST, P_WOFF = 0, 1, 2, 3, 4
 P_RLO, P_RINVH, P_RH, P_RLAST, P_ROFF, P_RHI = 5, 6, 7, 8, 9, 10
@@ -42,11 +61,6 @@ RAIL_PAD = 1e-6  # [m] on the u2 range of a cell when looking up the rail bins
 MAX_ROLL = 0.05
 MAX_YAW = 0.06
 
-# packed output columns
-O_W, O_THETA, O_Q, O_P, O_GAP, O_T, O_R = 0, 1, 2, 5, 8, 9, 18
-O_TANA, O_ANGLE, O_RADIUS, O_CWR, O_CWL, O_CRL, O_VALID, O_NCAND = (
-    27, 28, 29, 30, 31, 32, 33, 34)
-N_OUT = 35
 
 
 _JIT = dict(cache=True, fastmath=False, error_model="numpy", nogil=True)

@@ -20,10 +20,27 @@ import math
 import numpy as np
 from numba import njit
 
-M_XI_X, M_XI_Y, M_XI_SP, M_SPEED = 0, 1, 2, 3
-M_A, M_B, M_P0, M_APPROACH, M_A_OVER_B, M_CONFORMAL = 4, 5, 6, 7, 8, 9
-M_FX, M_FY, M_MZ, M_EPS, M_K11, M_K22, M_K23, M_K33 = 10, 11, 12, 13, 14, 15, 16, 17
-N_MECH = 18
+from wheelrail_mj.kernels.layout import (  # noqa: F401 - the packed mechanics columns
+    M_A,
+    M_A_OVER_B,
+    M_APPROACH,
+    M_B,
+    M_CONFORMAL,
+    M_EPS,
+    M_FX,
+    M_FY,
+    M_K11,
+    M_K22,
+    M_K23,
+    M_K33,
+    M_MZ,
+    M_P0,
+    M_SPEED,
+    M_XI_SP,
+    M_XI_X,
+    M_XI_Y,
+    N_MECH,
+)
 
 LAW_CODES = {"linear": 0, "shen-hedrick-elkins": 1, "johnson-vermeulen": 2, "fastsim": 3}
 #: error codes: which input was not finite (the numpy path is rerun to raise its message)
