@@ -63,7 +63,7 @@ def _mk():
     return mk
 
 
-_TINY_AXIS = 1.0e-30  # as laws._TINY_AXIS
+_TINY_AXIS = 1.0e-30  # as kalker.TINY_AXIS
 _HTAB: np.ndarray | None = None
 _PAR: dict[tuple, np.ndarray] = {}
 

@@ -166,7 +166,7 @@ def fastsim(
     a_s = np.asarray(a, dtype=float) + _TINY_AXIS
     b_s = np.asarray(b, dtype=float) + _TINY_AXIS
     if _coefficients is None:
-        from wheelrail_mj.mechanics.laws import _coefficients as coefficients
+        from wheelrail_mj.mechanics.kalker import ellipse_coefficients as coefficients
 
         _coefficients = coefficients(a_s, b_s, nu)
     c11, c22, c23 = _coefficients[0], _coefficients[1], _coefficients[2]

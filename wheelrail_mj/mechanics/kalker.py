@@ -42,6 +42,7 @@ Verification of c33 (the reference file marks it an unverified transcription)
 from __future__ import annotations
 
 import functools
+from typing import Any
 
 import numpy as np
 from scipy.interpolate import CubicSpline
@@ -177,3 +178,20 @@ def kalker_coefficients_fast(a_over_b: np.ndarray, nu: float) -> np.ndarray:
     i = x.astype(np.intp)
     x -= i
     return table.take(i, axis=0) + diff.take(i, axis=0) * x[:, None]
+
+
+#: [m] added to both semi-axes in :func:`ellipse_coefficients`: a/b of a vanished ellipse
+#: (a = b = 0) is taken as 1; its stiffnesses k = G ab c vanish there anyway.
+TINY_AXIS = 1.0e-30
+
+
+def ellipse_coefficients(a: np.ndarray, b: np.ndarray, nu: Any) -> tuple[np.ndarray, ...]:
+    """Kalker's c11, c22, c23, c33 for semi-axes a, b ≥ 0 (scalar ν: cached fast lookup); the
+    creep laws' (1.30) and FASTSIM's and Polach's coefficients."""
+    ratio = (a + TINY_AXIS) / (b + TINY_AXIS)
+    if isinstance(nu, float | int) or np.ndim(nu) == 0:
+        if not 0.0 <= nu <= 0.5:
+            raise ValueError(f"creep_forces: argument 'nu' must lie in [0, 0.5], got {nu!r}")
+        c = kalker_coefficients_fast(ratio, nu)
+        return c[:, 0], c[:, 1], c[:, 2], c[:, 3]
+    return kalker_coefficients(ratio, nu)

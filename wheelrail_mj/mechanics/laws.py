@@ -28,7 +28,8 @@ from typing import Any
 import numpy as np
 
 from wheelrail_mj.kernels import resolve_backend
-from wheelrail_mj.mechanics.kalker import _check, kalker_coefficients, kalker_coefficients_fast
+from wheelrail_mj.mechanics.kalker import _check
+from wheelrail_mj.mechanics.kalker import ellipse_coefficients as _coefficients
 from wheelrail_mj.mechanics.saturation import cubic_secant
 
 LAWS = ("linear", "shen-hedrick-elkins", "johnson-vermeulen", "fastsim", "polach")
@@ -58,20 +59,6 @@ class CreepForces:
     k22: np.ndarray
     k23: np.ndarray
     k33: np.ndarray
-
-
-_TINY_AXIS = 1.0e-30  # [m]: a/b of a vanished ellipse (a = b = 0) is taken as 1; k = 0 there
-
-
-def _coefficients(a: np.ndarray, b: np.ndarray, nu: Any) -> tuple[np.ndarray, ...]:
-    """Kalker's c11, c22, c23, c33 for semi-axes a, b ≥ 0 (scalar ν: cached fast lookup)."""
-    ratio = (a + _TINY_AXIS) / (b + _TINY_AXIS)
-    if isinstance(nu, float | int) or np.ndim(nu) == 0:
-        if not 0.0 <= nu <= 0.5:
-            raise ValueError(f"creep_forces: argument 'nu' must lie in [0, 0.5], got {nu!r}")
-        c = kalker_coefficients_fast(ratio, nu)
-        return c[:, 0], c[:, 1], c[:, 2], c[:, 3]
-    return kalker_coefficients(ratio, nu)
 
 
 def stiffnesses(

@@ -91,7 +91,7 @@ def polach(
     a_s = np.where(ok, a, 1.0)
     b_s = np.where(ok, b, 1.0)
     if _coefficients is None:
-        from wheelrail_mj.mechanics.laws import _coefficients as coefficients
+        from wheelrail_mj.mechanics.kalker import ellipse_coefficients as coefficients
 
         _coefficients = coefficients(a_s, b_s, nu)
     c11, c22, c23, c33 = _coefficients
