@@ -10,6 +10,8 @@ two-point check of test_perf_kernels2.py, which compares _apply_second's records
 
 from __future__ import annotations
 
+import dataclasses
+
 import numpy as np
 import pytest
 
@@ -113,14 +115,15 @@ def test_creep_fused_matches_separate_calls() -> None:
     seen = [0]
 
     def both(out, vQ, omega3, vG, world=None):
-        a = inner(dict(out), vQ, omega3, vG, world)
+        a = inner(out, vQ, omega3, vG, world)  # the step goes on with these terms
+        got = {k: getattr(a, k) for k in ("kalker", "xi", "speed", "C", "eps", "semi_axes")}
         s._creep_fused = None
         try:
-            b = inner(dict(out), vQ, omega3, vG, world)
+            b = inner(dataclasses.replace(out), vQ, omega3, vG, world)
         finally:
             s._creep_fused = fused
-        for k in ("kalker", "xi", "speed", "C", "eps", "semi_axes"):
-            np.testing.assert_array_equal(a[k], b[k])
+        for k, v in got.items():
+            np.testing.assert_array_equal(v, getattr(b, k))
         seen[0] += world is not None
         return a
 

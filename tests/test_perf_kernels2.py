@@ -173,7 +173,7 @@ def two_point_checks() -> dict:
         held = (d.efc_force.copy(), d.efc_state.copy(), s._qacc_next_or_none(),
                 s._creep_stiffness.copy())
         if sec is not None:
-            act = candidate & (s.engaged | (np.asarray(pre["cp"].gap) <= 0))
+            act = candidate & (s.engaged | (np.asarray(pre.cp.gap) <= 0))
             a2 = cand2 & ((s.second_prev[sec["wheel"]] > 0) | (sec["gap"] <= 0))
             worst["two_point_common"] += int(not ((candidate & ~act).any()
                                                   or (cand2 & ~a2).any()))

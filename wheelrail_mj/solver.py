@@ -145,6 +145,7 @@ from wheelrail_mj import contact_jump as _cj
 from wheelrail_mj import geometry as _geometry_mod
 from wheelrail_mj import second_contact as _sc
 from wheelrail_mj.kernels.layout import O_ANGLE, O_NCAND, O_VALID
+from wheelrail_mj.layer.frame import PackedGeometry, StepFrame
 
 # Velocity-level stabilisation gain β of h1 (1.4): the step's normal rows hold
 # J_n v⁺ = −β g / h. That is MuJoCo's reference acceleration J a = −b J v − k g integrated by
@@ -633,7 +634,7 @@ class WheelRailSolver:
         side = np.ascontiguousarray(np.asarray(v.side_sign, dtype=float))
         wf = self.flange_w_fixed
         alignment = getattr(v.track, "alignment", None)
-        return dict(
+        return PackedGeometry(
             gk=gk, kd=geo.kernel_data(self.surfaces),
             # the search alternates between two output sets: the previous one is the warm start
             bufs=[geo.new_packed(n), geo.new_packed(n)],
@@ -668,20 +669,20 @@ class WheelRailSolver:
         tread choice): same equations, no per-step Python objects but the ContactPoint views."""
         g = self._geo
         n = self.n
-        x_site = g["x_site"]
-        np.take(d.site_xpos, g["site_ids"], axis=0, out=x_site)
+        x_site = g.x_site
+        np.take(d.site_xpos, g.site_ids, axis=0, out=x_site)
         origin = np.zeros((n, 3))
         fr_ok = False
         if self._straight:
             origin[:, 0] = x_site[:, 0]
-            R = g["eye"]
+            R = g.eye
             self.s_hint = x_site[:, 0].copy()
         else:
             R = np.empty((n, 3, 3))
-            if g["frames"] is not None and self.s_hint is not None:
+            if g.frames is not None and self.s_hint is not None:
                 s = _extrapolated_hint(self.s_hint, self._s_prev)
-                fr_ok = g["frames"].frames_into(x_site[:, 0].copy(), x_site[:, 1].copy(), s,
-                                                origin, R, g["kap"], g["roll"], g["th"])
+                fr_ok = g.frames.frames_into(x_site[:, 0].copy(), x_site[:, 1].copy(), s,
+                                                origin, R, g.kap, g.roll, g.th)
             if fr_ok:
                 self._s_prev = self.s_hint
                 self.s_hint = s
@@ -693,11 +694,11 @@ class WheelRailSolver:
                 origin = np.asarray(fr.origin)
         x_loc = np.empty((n, 3))
         RG_loc = np.empty((n, 3, 3))
-        _jit.local_coords_kernel(d.site_xpos, d.site_xmat, g["site_ids"], R, origin, x_site,
+        _jit.local_coords_kernel(d.site_xpos, d.site_xmat, g.site_ids, R, origin, x_site,
                                  x_loc, RG_loc)
         self._frame_R = R
         warm = self.warm
-        bufs = g["bufs"]
+        bufs = g.bufs
         out = bufs[1] if warm is not None and warm.candidate_w is bufs[0][1] else bufs[0]
         packed, cw, cg = self.geometry.solve_contact_packed(
             self.surfaces, x_loc, RG_loc, None if warm is None else warm.candidate_w, out=out)
@@ -714,7 +715,7 @@ class WheelRailSolver:
             cp = self._pair_contacts(cp, x_loc, RG_loc)
             self._packed_now = None
             return cp, R, origin, x_loc, RG_loc
-        if g["any_wf"]:
+        if g.any_wf:
             self._tread_contact_packed(packed, cw, cg, x_loc, RG_loc)
         cp = self._unpacked(packed, cw, cg, out is bufs[1])
         self.warm = cp  # its candidate_w (the search's) is the next warm start
@@ -727,10 +728,13 @@ class WheelRailSolver:
         """geometry.unpack_contact of one of the two search buffers: its views are made once per
         buffer; the two fields unpack_contact copies (n_candidates, valid) are refreshed."""
         g = self._geo
-        key = "cp1" if second else "cp0"
-        cp = g.get(key)
+        cp = g.cp1 if second else g.cp0
         if cp is None or cp.candidate_w is not cw:
-            cp = g[key] = self.geometry.unpack_contact(packed, cw, cg)
+            cp = self.geometry.unpack_contact(packed, cw, cg)
+            if second:
+                g.cp1 = cp
+            else:
+                g.cp0 = cp
             return cp
         # ContactPoint is frozen for its users; these two are this buffer's own derived copies
         object.__setattr__(cp, "n_candidates", packed[:, O_NCAND].astype(np.intp))
@@ -751,19 +755,19 @@ class WheelRailSolver:
                            out: tuple) -> np.ndarray:
         """geometry.contact_at (numba) into the preallocated ``out``; returns its packed rows."""
         g = self._geo
-        kd = g["kd"]
-        g["gk"].contact_at_kernel(kd.pairs, kd.WC, kd.RC, x_loc, RG_loc, w, *out)
+        kd = g.kd
+        g.gk.contact_at_kernel(kd.pairs, kd.WC, kd.RC, x_loc, RG_loc, w, *out)
         return out[0]
 
     def _tread_contact_packed(self, packed, cw, cg, x_loc, RG_loc) -> None:
         """:meth:`_tread_contact` in place on the search's packed rows (candidates untouched:
         they stay the warm start)."""
         g = self._geo
-        nbad = _jit.tread_select_kernel(packed, cw, cg, g["has_wf"], g["side"], g["bound"],
-                                        g["w_sel"], g["bad"])
+        nbad = _jit.tread_select_kernel(packed, cw, cg, g.has_wf, g.side, g.bound,
+                                        g.w_sel, g.bad)
         if nbad:
-            bad = g["bad"]
-            fp = self._contact_at_packed(x_loc, RG_loc, g["w_sel"], g["tread"])
+            bad = g.bad
+            fp = self._contact_at_packed(x_loc, RG_loc, g.w_sel, g.tread)
             packed[bad] = fp[bad]
     def _pair_contacts(self, cp: Any, x_loc: np.ndarray, RG_loc: np.ndarray,
                        packed: np.ndarray | None = None) -> Any:
@@ -792,10 +796,10 @@ class WheelRailSolver:
             w2 = np.where(has, pairs.second_w, pairs.main_w)
             if packed is not None:
                 g = self._geo
-                if "pair_bufs" not in g:
-                    g["pair_bufs"] = (self.geometry.new_packed(self.n),
+                if g.pair_bufs is None:
+                    g.pair_bufs = (self.geometry.new_packed(self.n),
                                       self.geometry.new_packed(self.n))
-                bm, b2 = g["pair_bufs"]
+                bm, b2 = g.pair_bufs
                 rows_m = self._contact_at_packed(x_loc, RG_loc, pairs.main_w, bm)
                 self._contact_at_packed(x_loc, RG_loc, w2, b2)
                 f2 = self._pair_unpacked(b2)
@@ -841,9 +845,9 @@ class WheelRailSolver:
         candidate arrays, the same arrays every step): views made once, the two derived copies
         (n_candidates, valid) refreshed, as :meth:`_unpacked`."""
         g = self._geo
-        f2 = g.get("f2")
+        f2 = g.f2
         if f2 is None or f2.candidate_w is not buf[1]:
-            f2 = g["f2"] = self.geometry.unpack_contact(*buf)
+            f2 = g.f2 = self.geometry.unpack_contact(*buf)
             return f2
         object.__setattr__(f2, "n_candidates", buf[0][:, O_NCAND].astype(np.intp))
         object.__setattr__(f2, "valid", buf[0][:, O_VALID] != 0.0)
@@ -908,7 +912,7 @@ class WheelRailSolver:
         da = np.abs(ang[idx, i1] - ang[idx, i0])
         return bool((far & (da >= 0.8 * _sc.SECOND_CONTACT_MIN_ANGLE)).any())
 
-    def _second_rows(self, m: mujoco.MjModel, d: mujoco.MjData, pre: dict) -> dict | None:
+    def _second_rows(self, m: mujoco.MjModel, d: mujoco.MjData, pre: StepFrame) -> dict | None:
         """The second contacts of this step's pairs: points, normals, gaps and rows.
 
         Returns None, or a dict of arrays over the m paired wheels: ``wheel`` (m,) index,
@@ -922,10 +926,10 @@ class WheelRailSolver:
         has = pairs.has_second
         idx = np.flatnonzero(has)
         fp = self._second_fp  # evaluated by _pair_contacts at this step's pose
-        if (self._fast and self._geo_ready() and "pair_bufs" in self._geo
-                and fp.w.base is self._geo["pair_bufs"][1][0]):  # the packed evaluation
+        if (self._fast and self._geo_ready() and self._geo.pair_bufs is not None
+                and fp.w.base is self._geo.pair_bufs[1][0]):  # the packed evaluation
             return self._second_rows_fast(d, pre, idx)
-        R, origin = pre["R"][idx], pre["origin"][idx]
+        R, origin = pre.R[idx], pre.origin[idx]
         Q_loc = np.asarray(fp.Q)[idx]
         Q = origin[:, :] + np.einsum("nj,nji->ni", Q_loc, R)
         normal = np.einsum("nj,nji->ni", np.asarray(fp.R)[idx, 2, :], R)
@@ -943,7 +947,7 @@ class WheelRailSolver:
         rows = np.zeros((5 * m_, d.qvel.shape[0]))
         _jit.point_rows_kernel(d.cdof, d.subtree_com, *self._tree, body, pts, dirs,
                                np.zeros(5 * m_, dtype=np.bool_), rows, True)
-        qvel = pre["qvel"]
+        qvel = pre.qvel
         J = rows[:m_]
         J_rate = J
         if self._droll is not None:  # the cant ramp's roll rate at the wheel, from _prepare
@@ -955,7 +959,7 @@ class WheelRailSolver:
         return dict(wheel=idx, w=pairs.second_w[idx], Q=Q, normal=normal, gap=gap, J=J,
                     J_rate=J_rate, v_material=v_mat, carrier=carrier, wheel_body=wheel)
 
-    def _second_rows_fast(self, d: mujoco.MjData, pre: dict, idx: np.ndarray) -> dict:
+    def _second_rows_fast(self, d: mujoco.MjData, pre: StepFrame, idx: np.ndarray) -> dict:
         """:meth:`_second_rows` as one compiled call on the packed rows of the second contacts
         (:func:`_solver_jit.second_rows_kernel`, same equations)."""
         m_ = idx.size
@@ -964,11 +968,11 @@ class WheelRailSolver:
         gap, v_mat = np.empty(m_), np.empty((m_, 3))
         J, J_rate = np.empty((m_, nv)), np.empty((m_, nv))
         droll = self._droll
-        fp = self._geo["pair_bufs"][1][0]
+        fp = self._geo.pair_bufs[1][0]
         rate = _jit.second_rows_kernel(
-            fp, idx, pre["R"], pre["origin"], self.carrier_body, self.wheel_body,
-            self._geo["x_site"], self._frame_R, d.cdof, d.subtree_com, *self._tree,
-            pre["qvel"], self._no_droll if droll is None else droll, droll is not None, Q,
+            fp, idx, pre.R, pre.origin, self.carrier_body, self.wheel_body,
+            self._geo.x_site, self._frame_R, d.cdof, d.subtree_com, *self._tree,
+            pre.qvel, self._no_droll if droll is None else droll, droll is not None, Q,
             normal, gap, J, J_rate, v_mat)
         return dict(wheel=idx, w=self._pairs.second_w[idx], Q=Q, normal=normal, gap=gap, J=J,
                     J_rate=J_rate if rate else J, v_material=v_mat,
@@ -1138,7 +1142,10 @@ class WheelRailSolver:
                       np.asarray(m.body_parentid, dtype=np.int64),
                       np.asarray(m.dof_parentid, dtype=np.int64))
         self._xfrc = None
-        self._geo: Any = None  # the packed geometry path's buffers (_geo_setup, first use)
+        # the packed geometry path's buffers (_geo_setup, first use; False: the path does not
+        # apply)
+        self._geo: PackedGeometry | bool | None = None
+        self._step_frame = StepFrame()  # the step's geometry, rows and creep terms
         self._packed_now: tuple | None = None
         self._vmap_cache: tuple | None = None
         self._sparse = bool(mujoco.mj_isSparse(m))
@@ -1252,11 +1259,11 @@ class WheelRailSolver:
         vG = point_rows(jpc, jrc, x_site - xipos[self.carrier_body], R1w[:, None, :])[:, 0] @ qv
         vQ = np.einsum("nkv,v->nk", Jt, qv)
         omega3 = Jsp @ qv
-        out = dict(
-            cp=cp, R=R, origin=origin, x_loc=x_loc, RG_loc=RG_loc, Qw=Qw, Pw=Pw, Tw=Tw, nw=nw,
-            Jn=Jn, Jn_rate=Jn_rate, cos_a=cos_a, Jc=Jc, rc=rc, rw=rw, jpw=jpw, jrw=jrw,
-            jpc=jpc, jrc=jrc, qvel=qvel,
-        )
+        out = self._step_frame
+        _frame_geometry(out, cp, R, origin, x_loc, RG_loc, Qw, Pw, Tw, nw)
+        out.Jn, out.Jn_rate, out.cos_a, out.Jc, out.qvel, out.Jc_qvel = (
+            Jn, Jn_rate, cos_a, Jc, qvel, None)
+        out.rc, out.rw, out.jpc, out.jrc, out.jpw, out.jrw = rc, rw, jpc, jrc, jpw, jrw
         return self._creep_terms(out, vQ, omega3, vG)
 
     def _prepare_fast(self, m, d, cp, R, origin, x_loc, RG_loc):
@@ -1282,7 +1289,7 @@ class WheelRailSolver:
         omega = np.empty((n, 3))
         curv = np.empty((3, n))
         # x_site: the wheel centres G gathered by _geometry_fast this step
-        _jit.prepare_rows_kernel(packed, R, origin, g["x_site"], self._frame_R, d.cdof,
+        _jit.prepare_rows_kernel(packed, R, origin, g.x_site, self._frame_R, d.cdof,
                                  d.subtree_com, self._tree[0], self._row_body, self._row_rot,
                                  qvel, qv, Qw, Pw, Tw, Rw, cos_a, self._row_pt, self._row_dir,
                                  self._rows, vel, vel_mid, v_mat, omega, curv,
@@ -1292,8 +1299,8 @@ class WheelRailSolver:
         Jn = rows[:n]
         Jc = rows[n: 4 * n].reshape(n, 3, -1)
         Jn_rate = Jn
-        if not (self._straight or g["const_roll"]):
-            s2, roll2 = g["s2"], g["roll2"]
+        if not (self._straight or g.const_roll):
+            s2, roll2 = g.s2, g.roll2
             s = self.s_hint
             np.add(s, FRAME_RATE_DS, out=s2[:n])
             np.subtract(s, FRAME_RATE_DS, out=s2[n:])
@@ -1306,10 +1313,11 @@ class WheelRailSolver:
                 dh_ds = -droll * (Q_loc[:, 1] + cp.tan_alpha * Q_loc[:, 2])
                 Jn_rate = Jn + (dh_ds * cos_a)[:, None] * rows[5 * n:]
         # (the lever arms Q − xipos are formed in apply_contact_kernel)
-        out = dict(
-            cp=cp, R=R, origin=origin, x_loc=x_loc, RG_loc=RG_loc, Qw=Qw, Pw=Pw, Tw=Tw, nw=nw,
-            Jn=Jn, Jn_rate=Jn_rate, cos_a=cos_a, Jc=Jc, qvel=qvel, Jc_qvel=vel[n: 4 * n],
-        )
+        out = self._step_frame
+        _frame_geometry(out, cp, R, origin, x_loc, RG_loc, Qw, Pw, Tw, nw)
+        out.Jn, out.Jn_rate, out.cos_a, out.Jc, out.qvel, out.Jc_qvel = (
+            Jn, Jn_rate, cos_a, Jc, qvel, vel[n: 4 * n])
+        out.rc = out.rw = out.jpc = out.jrc = out.jpw = out.jrw = None
         vc = vel_mid[n: 4 * n].reshape(n, 3)
         return self._creep_terms(out, vc[:, :2], vc[:, 2], vel_mid[4 * n:],
                                  world=(v_mat, omega, curv))
@@ -1354,19 +1362,20 @@ class WheelRailSolver:
         qv = self._mid_velocity(qvel)
         vel_mid = vel if qv is qvel else rows[: 5 * n] @ qv
         vc = vel_mid[n: 4 * n].reshape(n, 3)
-        out = dict(
-            cp=cp, R=R, origin=origin, x_loc=x_loc, RG_loc=RG_loc, Qw=Qw, Pw=Pw, Tw=Tw, nw=nw,
-            Jn=Jn, Jn_rate=Jn_rate, cos_a=cos_a, Jc=Jc, rc=Qw - xipos[self.carrier_body],
-            rw=Qw - xipos[self.wheel_body], qvel=qvel, Jc_qvel=vel[n: 4 * n],
-        )
+        out = self._step_frame
+        _frame_geometry(out, cp, R, origin, x_loc, RG_loc, Qw, Pw, Tw, nw)
+        out.Jn, out.Jn_rate, out.cos_a, out.Jc, out.qvel, out.Jc_qvel = (
+            Jn, Jn_rate, cos_a, Jc, qvel, vel[n: 4 * n])
+        out.rc, out.rw = Qw - xipos[self.carrier_body], Qw - xipos[self.wheel_body]
+        out.jpc = out.jrc = out.jpw = out.jrw = None
         return self._creep_terms(out, vc[:, :2], vc[:, 2], vel_mid[4 * n:])
 
-    def _creep_terms(self, out: dict, vQ: np.ndarray, omega3: np.ndarray, vG: np.ndarray,
+    def _creep_terms(self, out: StepFrame, vQ: np.ndarray, omega3: np.ndarray, vG: np.ndarray,
                      world: tuple | None = None):
         """Explicit creepages (1.27–1.29), the Hertz ellipse of the previous λ and the creep
         coefficients (1.30) with the secant saturation; added to the step's dict ``out``."""
         v = self.vehicle
-        cp, Tw = out["cp"], out["Tw"]
+        cp, Tw = out.cp, out.Tw
         if self._fast and self._plan is not None:
             return self._creep_terms_fused(out, vQ, omega3, vG, world)
         cr = self.mechanics.creepages(_stack_vq(vQ, Tw), _omega_vec(omega3, Tw), Tw, vG)
@@ -1394,15 +1403,15 @@ class WheelRailSolver:
         C[:, 2, 2] = cf.k33
         eps = np.asarray(cf.saturation, dtype=float)
         kal = np.stack([cf.k11, cf.k22, cf.k23, cf.k33], axis=1)
-        out.update(kalker=kal, xi=xi, speed=speed, C=C, eps=eps, hz=hz)
+        _frame_creep(out, kal, xi, speed, C, eps, hz, None)
         return out
 
-    def _creep_terms_fused(self, out: dict, vQ: np.ndarray, omega3: np.ndarray,
-                           vG: np.ndarray, world: tuple | None = None) -> dict:
+    def _creep_terms_fused(self, out: StepFrame, vQ: np.ndarray, omega3: np.ndarray,
+                           vG: np.ndarray, world: tuple | None = None) -> StepFrame:
         """:meth:`_creep_terms` as one call of helper G's fused mechanics kernel
         (:func:`wheelrail_mj.kernels.mechanics.mechanics_plan`: creepages 1.27–1.29, Hertz and
         the creep law's coefficients and saturation, same equations)."""
-        cp, Tw = out["cp"], out["Tw"]
+        cp, Tw = out.cp, out.Tw
         n = self.n
         fused = self.__dict__.get("_creep_fused")
         if world is not None and fused is not None:
@@ -1420,8 +1429,8 @@ class WheelRailSolver:
                 curv[2], krr, self._plan_mu, par, htab, ktab, grid, self._mech_out, C, kal, xi,
                 speed, eps, semi[:, 0], semi[:, 1])
             if code == 0:
-                out.update(kalker=kal, xi=xi, speed=speed, C=C, eps=eps,
-                           hz=_Ellipse(semi[:, 0], semi[:, 1]), semi_axes=semi)
+                _frame_creep(out, kal, xi, speed, C, eps, _Ellipse(semi[:, 0], semi[:, 1]),
+                             semi)
                 return out
         N_prev = self._hertz_load()
         N_h = np.maximum(N_prev, _MIN_NORMAL_FOR_HERTZ)
@@ -1444,8 +1453,7 @@ class WheelRailSolver:
         eps = np.empty(n)
         semi = np.empty((n, 2))  # Hertz a, b: the record's semi_axes, the ellipse's views
         _jit.creep_outputs_kernel(mo, C, kal, xi, speed, eps, semi[:, 0], semi[:, 1])
-        out.update(kalker=kal, xi=xi, speed=speed, C=C, eps=eps,
-                   hz=_Ellipse(semi[:, 0], semi[:, 1]), semi_axes=semi)
+        _frame_creep(out, kal, xi, speed, C, eps, _Ellipse(semi[:, 0], semi[:, 1]), semi)
         return out
 
     def _frame_rate_rows(self, m, d, cp, jpc, jrc, xipos, cos_a) -> np.ndarray:
@@ -1517,17 +1525,18 @@ class WheelRailSolver:
         P = velocity_map(m, d, _full_M(m, d), h)
         return a0, H, P
 
-    def _flange(self, d: mujoco.MjData, pre: dict) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    def _flange(self, d: mujoco.MjData, pre: StepFrame
+                ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Flange (second-contact) forces of §1.4.3, explicit. Returns force (n,3) world,
         normal force (n,), the flange point's w (n,) (NaN: none)."""
         n = self.n
-        if self._fast and self._geo_ready() and self._geo["fl_fused"]:
+        if self._fast and self._geo_ready() and self._geo.fl_fused:
             res = self._flange_fast(d, pre)
             if res is not None:
                 return res
         F = np.zeros((n, 3))
         FN = np.zeros(n)
-        cp = pre["cp"]
+        cp = pre.cp
         # only the annotated fixed flange point (module docstring, "Flange contact"): a second
         # gap minimum of the search is never deeper than the main contact, which is the global
         # minimum held at h1 = 0
@@ -1536,19 +1545,19 @@ class WheelRailSolver:
         if not (self.options.flange and has.any()):
             return F, FN, np.full(n, np.nan)
         fp = self.geometry.contact_at(
-            self.surfaces, pre["x_loc"], pre["RG_loc"], np.where(has, wf, np.asarray(cp.w))
+            self.surfaces, pre.x_loc, pre.RG_loc, np.where(has, wf, np.asarray(cp.w))
         )
-        R = pre["R"]
+        R = pre.R
         nf = self._to_world_vec(R, np.asarray(fp.R)[:, 2, :])
         cosa = 1.0 / np.sqrt(1.0 + np.asarray(fp.tan_alpha) ** 2)
         # gap h1 is vertical; its normal distance is h1 cos α
         pen = np.where(has, -np.asarray(fp.gap) * cosa, 0.0)
-        Qf = pre["origin"] + self._to_world_vec(R, np.asarray(fp.Q))
+        Qf = pre.origin + self._to_world_vec(R, np.asarray(fp.Q))
         xipos = np.asarray(d.xipos)
         if self._fast:
             pts = np.concatenate([np.repeat(Qf, 3, axis=0), np.repeat(Qf, 3, axis=0)])
             vel = self._point_rows_fast(d, self._fl_body, pts, self._fl_dir, self._fl_rot,
-                                        self._fl_rows) @ pre["qvel"]
+                                        self._fl_rows) @ pre.qvel
             v_mat = vel[: 3 * n].reshape(n, 3)
             v_frz = vel[3 * n:].reshape(n, 3)
         else:
@@ -1565,45 +1574,45 @@ class WheelRailSolver:
         self._flange_apply = (Qf, on)
         return F, FN, np.where(on, wf, np.nan)
 
-    def _flange_fast(self, d: mujoco.MjData, pre: dict):
+    def _flange_fast(self, d: mujoco.MjData, pre: StepFrame):
         """:meth:`_flange` + :meth:`_apply_flange` as two compiled calls (the contact at the
         flange circles, then :func:`_solver_jit.flange_kernel`: the flange law of
         mechanics.flange, the point velocities from ``cvel``, the ``xfrc_applied``). None where
         an input is not finite (the numpy path then raises flange_force's message)."""
         n = self.n
         g = self._geo
-        if not (self.options.flange and g["any_wf"]):
+        if not (self.options.flange and g.any_wf):
             return np.zeros((n, 3)), np.zeros(n), np.full(n, np.nan)
-        w_fl = g["w_fl"]  # the fixed flange circle, else the contact's (no flange point)
-        np.copyto(w_fl, pre["cp"].w, where=~g["has_wf"])
-        fp = self._contact_at_packed(pre["x_loc"], pre["RG_loc"], w_fl, g["fl"])
+        w_fl = g.w_fl  # the fixed flange circle, else the contact's (no flange point)
+        np.copyto(w_fl, pre.cp.w, where=~g.has_wf)
+        fp = self._contact_at_packed(pre.x_loc, pre.RG_loc, w_fl, g.fl)
         F = np.empty((n, 3))
         FN = np.empty(n)
         wf = np.empty(n)
         Qf = np.empty((n, 3))
         tr = self.vehicle.track
-        ok = _jit.flange_kernel(fp, pre["R"], pre["origin"], g["has_wf"], self.flange_w_fixed,
-                                d.xipos, d.cvel, d.subtree_com, g["rootid"], self.wheel_body,
+        ok = _jit.flange_kernel(fp, pre.R, pre.origin, g.has_wf, self.flange_w_fixed,
+                                d.xipos, d.cvel, d.subtree_com, g.rootid, self.wheel_body,
                                 self.carrier_body, float(tr.rail_lateral_stiffness),
-                                float(tr.rail_lateral_damping), g["mu"], g["v_reg"],
+                                float(tr.rail_lateral_damping), g.mu, g.v_reg,
                                 d.xfrc_applied, F, FN, wf, Qf)
         if not ok:
             return None
         self._flange_apply = None  # applied by the kernel
         return F, FN, wf
 
-    def _flange_velocities(self, pre: dict, Qf: np.ndarray, xipos: np.ndarray):
+    def _flange_velocities(self, pre: StepFrame, Qf: np.ndarray, xipos: np.ndarray):
         """Velocities (n, 3) of the material and frozen wheel points at the flange point."""
         n = self.n
         rw = Qf - xipos[self.wheel_body]
         rc = Qf - xipos[self.carrier_body]
-        v_mat = np.einsum("nkv,v->nk", point_rows(pre["jpw"], pre["jrw"], rw, np.eye(3)[None]
-                                                  .repeat(n, 0)), pre["qvel"])
-        v_frz = np.einsum("nkv,v->nk", point_rows(pre["jpc"], pre["jrc"], rc, np.eye(3)[None]
-                                                  .repeat(n, 0)), pre["qvel"])
+        v_mat = np.einsum("nkv,v->nk", point_rows(pre.jpw, pre.jrw, rw, np.eye(3)[None]
+                                                  .repeat(n, 0)), pre.qvel)
+        v_frz = np.einsum("nkv,v->nk", point_rows(pre.jpc, pre.jrc, rc, np.eye(3)[None]
+                                                  .repeat(n, 0)), pre.qvel)
         return v_mat, v_frz
 
-    def _solve_system(self, pre: dict, a0, H, P, h: float, engaged: np.ndarray,
+    def _solve_system(self, pre: StepFrame, a0, H, P, h: float, engaged: np.ndarray,
                       qvel: np.ndarray, fixed_normal: np.ndarray | None = None,
                       extra: tuple | None = None):
         """Solve for λ (engaged wheels) and F of all wheels.
@@ -1617,14 +1626,14 @@ class WheelRailSolver:
                                            extra)
         n = self.n
         nv = qvel.shape[0]
-        Jn, Jc = pre["Jn"], pre["Jc"]
+        Jn, Jc = pre.Jn, pre.Jc
         cont = engaged if fixed_normal is None else np.zeros(n, dtype=bool)
         idx_n = np.flatnonzero(cont)
         Jx = np.zeros((0, nv)) if extra is None else extra[0]
         Jxr = np.zeros((0, nv)) if extra is None else extra[1]
         gx = np.zeros(0) if extra is None else extra[2]
         Jall = np.concatenate([Jn[idx_n], Jx, Jc.reshape(3 * n, nv)], axis=0)  # (k, nv) forces
-        Jrow = np.concatenate([pre["Jn_rate"][idx_n], Jxr, Jc.reshape(3 * n, nv)], axis=0)
+        Jrow = np.concatenate([pre.Jn_rate[idx_n], Jxr, Jc.reshape(3 * n, nv)], axis=0)
         Y = np.linalg.solve(H, Jall.T)  # H⁻¹ Jᵀ (nv, k)
         if P is not None:
             Y = P @ Y
@@ -1636,8 +1645,8 @@ class WheelRailSolver:
         kn = idx_n.size + gx.size
         # creep gain E_i = ε_i C_i / V_i, zero for wheels off their rail or creep disabled
         in_contact = engaged if fixed_normal is None else fixed_normal > 0
-        gain = np.where(in_contact & self.options.creep, pre["eps"] / pre["speed"], 0.0)
-        E = pre["C"] * gain[:, None, None]  # (n,3,3)
+        gain = np.where(in_contact & self.options.creep, pre.eps / pre.speed, 0.0)
+        E = pre.C * gain[:, None, None]  # (n,3,3)
         Ebd = np.zeros((3 * n, 3 * n))
         for_i = np.arange(n)
         rows = (3 * for_i[:, None, None] + np.arange(3)[None, :, None])
@@ -1650,7 +1659,7 @@ class WheelRailSolver:
         if kn:
             A[:kn] = JG[:kn]
             # h1 is vertical; the rows are normal-distance rates: the normal gap is h1 cos α
-            gap = np.concatenate([(np.asarray(pre["cp"].gap) * pre["cos_a"])[idx_n], gx])
+            gap = np.concatenate([(np.asarray(pre.cp.gap) * pre.cos_a)[idx_n], gx])
             b[:kn] = -self.options.beta * gap / h - Jv[:kn]
         if self.options.implicit_creep:
             # θ-method on the creep rows (module docstring): F = −E J_t (θ v⁺ + (1 − θ) v)
@@ -1686,13 +1695,13 @@ class WheelRailSolver:
                 np.concatenate([np.arange(idx_n.size), self._no_rate[idx_n.size:]]))
         return ix
 
-    def _solve_system_fast(self, pre: dict, a0, M, use_damping, h: float, engaged: np.ndarray,
+    def _solve_system_fast(self, pre: StepFrame, a0, M, use_damping, h: float, engaged: np.ndarray,
                            qvel: np.ndarray, fixed_normal: np.ndarray | None = None,
                            extra: tuple | None = None):
         """:meth:`_solve_system` as one compiled call (H assembled from MuJoCo's sparse rows)."""
         n = self.n
         d = self._data
-        Jn, Jc = pre["Jn"], pre["Jc"]
+        Jn, Jc = pre.Jn, pre.Jc
         nv = qvel.shape[0]
         cont = engaged if fixed_normal is None else np.zeros(n, dtype=bool)
         in_contact = engaged if fixed_normal is None else fixed_normal > 0
@@ -1704,8 +1713,8 @@ class WheelRailSolver:
         b_normal = np.empty(kn)
         # E = ε C / V (zero off contact), b = −β g / h: one compiled call
         _jit.solve_inputs_kernel(np.ascontiguousarray(in_contact), bool(self.options.creep),
-                                 pre["eps"], pre["speed"], pre["C"], pre["cp"].gap,
-                                 pre["cos_a"], idx_n, _NO_GAP if extra is None else extra[2],
+                                 pre.eps, pre.speed, pre.C, pre.cp.gap,
+                                 pre.cos_a, idx_n, _NO_GAP if extra is None else extra[2],
                                  float(self.options.beta), float(h), E, b_normal)
         nefc = d.nefc
         if self.sparse_solve:
@@ -1716,7 +1725,7 @@ class WheelRailSolver:
             # rows by index into the (6n, nv) row buffer (no copies: linear in the train)
             f_idx = ix[2]
             f_src = self._rows
-            r_src = pre["Jn_rate"]
+            r_src = pre.Jn_rate
             r_idx = self._no_rate if r_src is Jn else ix[3]
             if r_src is not Jn:
                 r_src = np.ascontiguousarray(r_src[idx_n])
@@ -1739,7 +1748,7 @@ class WheelRailSolver:
                 d.efc_D, d.efc_state, _QUADRATIC, self._damping, bool(use_damping), float(h),
                 a0, qvel, f_src, f_idx, r_src, r_idx[: f_idx.size], row_body,
                 *self._chains, kn, b_normal, E,
-                bool(self.options.implicit_creep), pre["Jc_qvel"], self._theta_min, short,
+                bool(self.options.implicit_creep), pre.Jc_qvel, self._theta_min, short,
                 d.efc_force, self._solve_a0, d.qacc_smooth, d.efc_aref, self._creep_stiffness)
             if self._solve_a0:
                 d.efc_state[:nefc] = _QUADRATIC
@@ -1751,18 +1760,18 @@ class WheelRailSolver:
         Jx = np.zeros((0, nv)) if extra is None else extra[0]
         Jxr = np.zeros((0, nv)) if extra is None else extra[1]
         Jall = np.concatenate([Jn[idx_n], Jx, Jc2], axis=0)
-        Jrow = np.concatenate([pre["Jn_rate"][idx_n], Jxr, Jc2], axis=0)
+        Jrow = np.concatenate([pre.Jn_rate[idx_n], Jxr, Jc2], axis=0)
         sol = _jit.solve_system_kernel(
             M.copy(), nefc, self._sparse, d.efc_J_rownnz, d.efc_J_rowadr, d.efc_J_colind,
             d.efc_J, d.efc_D, d.efc_state, _QUADRATIC, self._damping, bool(use_damping),
             float(h), a0, qvel, Jall, Jrow, kn, b_normal, E,
-            bool(self.options.implicit_creep), pre["Jc_qvel"], self._theta_min,
+            bool(self.options.implicit_creep), pre.Jc_qvel, self._theta_min,
             self._creep_stiffness)
         lam = np.zeros(n)
         lam[idx_n] = sol[: idx_n.size]
         return lam, sol[kn:].reshape(n, 3), sol[idx_n.size: kn]
 
-    def _solve_common_fast(self, pre: dict, a0, use_damping, h: float, act: np.ndarray):
+    def _solve_common_fast(self, pre: StepFrame, a0, use_damping, h: float, act: np.ndarray):
         """:meth:`_solve_system_fast` of the common step (main rows ``act`` only, no fixed
         normal forces, no second contacts, the sparse solve) as one compiled call
         (:func:`_solver_sparse.solve_common`). Returns (λ (n,), F (n, 3), whether a row of
@@ -1771,8 +1780,8 @@ class WheelRailSolver:
         d = self._data
         ix = self._solve_indices(act)
         idx_n, row_body, f_idx, r_idx = ix
-        Jn = pre["Jn"]
-        r_src = pre["Jn_rate"]
+        Jn = pre.Jn
+        r_src = pre.Jn_rate
         if r_src is Jn:
             r_idx = self._no_rate
         else:
@@ -1784,14 +1793,14 @@ class WheelRailSolver:
         F = np.empty((n, 3))
         opt = self.options
         dq, negative = _sp.solve_common(
-            act, bool(opt.creep), pre["eps"], pre["speed"], pre["C"], pre["cp"].gap,
-            pre["cos_a"], idx_n, float(opt.beta),
+            act, bool(opt.creep), pre.eps, pre.speed, pre.C, pre.cp.gap,
+            pre.cos_a, idx_n, float(opt.beta),
             d.qLD, d.qLDiagInv, d.M, rownnz, rowadr, colind, dofpar, doftree, ntree,
             d.nefc, self._sparse, d.efc_J_rownnz, d.efc_J_rowadr, d.efc_J_colind, d.efc_J,
             d.efc_D, d.efc_state, _QUADRATIC, self._damping,
-            bool(use_damping), float(h), a0, pre["qvel"], self._rows,
+            bool(use_damping), float(h), a0, pre.qvel, self._rows,
             f_idx, r_src, r_idx[: f_idx.size], row_body, *self._chains,
-            bool(opt.implicit_creep), pre["Jc_qvel"], self._theta_min, short, d.efc_force,
+            bool(opt.implicit_creep), pre.Jc_qvel, self._theta_min, short, d.efc_force,
             self._solve_a0, d.qacc_smooth, d.efc_aref, self._creep_stiffness, lam, F)
         self._qacc_next = (dq if self._solve_a0 else a0 + dq) if short else None
         return lam, F, negative
@@ -1800,7 +1809,7 @@ class WheelRailSolver:
         h = m.opt.timestep
         self._flange_apply = None
         pre = self._prepare(m, d)
-        cp = pre["cp"]
+        cp = pre.cp
         gap = np.asarray(cp.gap)
         sec = self._second_rows(m, d, pre)
         (Ff, FNf, wf), ft2, (a0, H, P), (lam, F, active, lam2, active2) = self._joint_solve(
@@ -1818,7 +1827,7 @@ class WheelRailSolver:
             active = active | lifting
             d.efc_force[: d.nefc] = self._efc_force0
             extra = None if sec is None else self._extra_rows(sec, active2)
-            lam, F, lam2_a = self._solve_system(pre, a0, H, P, h, active, pre["qvel"],
+            lam, F, lam2_a = self._solve_system(pre, a0, H, P, h, active, pre.qvel,
                                                 extra=extra)
             if sec is not None:
                 lam2 = np.zeros(sec["wheel"].size)
@@ -1850,7 +1859,7 @@ class WheelRailSolver:
             self.normal_prev = lam_on
         return self._record(pre, lam, F, Ff, FNf, wf, lifting, gap)
 
-    def _joint_solve(self, m: mujoco.MjModel, d: mujoco.MjData, pre: dict, sec: dict | None,
+    def _joint_solve(self, m: mujoco.MjModel, d: mujoco.MjData, pre: StepFrame, sec: dict | None,
                      h: float) -> tuple:
         """Both normal modes' joint solve: the forces known before it applied (the flange law,
         the second contacts' dry friction, a contact jump's kick), MuJoCo's a0 and maps, then
@@ -1862,8 +1871,8 @@ class WheelRailSolver:
         ft2 = self._apply_second_friction(d, sec)
         self._apply_jump_kick(d)
         a0, H, P = self._a0_and_maps(m, d, h)
-        candidate = self._contact_candidates(pre, np.asarray(pre["cp"].gap), h)
-        cand2 = None if sec is None else self._second_candidates(sec, pre["qvel"], h)
+        candidate = self._contact_candidates(pre, np.asarray(pre.cp.gap), h)
+        cand2 = None if sec is None else self._second_candidates(sec, pre.qvel, h)
         return (Ff, FNf, wf), ft2, (a0, H, P), self._active_set(d, pre, a0, H, P, h, candidate,
                                                                  sec, cand2)
 
@@ -1876,7 +1885,7 @@ class WheelRailSolver:
             return
         np.add.at(d.xfrc_applied, self.wheel_body, kick)
 
-    def _track_jumps(self, d: mujoco.MjData, pre: dict, lam: np.ndarray,
+    def _track_jumps(self, d: mujoco.MjData, pre: StepFrame, lam: np.ndarray,
                      sec: dict | None) -> None:
         """Find the wheels whose single contact point jumped since the last step, and the
         kick correction of the next step (:func:`wheelrail_mj.contact_jump.kick_correction`).
@@ -1886,8 +1895,8 @@ class WheelRailSolver:
         and references to this step's own arrays (λ, frames, points, creep gains)."""
         if self.frozen or not self.options.jump_correction:
             return
-        cp = pre["cp"]
-        Jc = pre["Jc"]
+        cp = pre.cp
+        Jc = pre.Jc
         st = self._jump_state
         if (st is None or st["Jc"].shape != Jc.shape
                 or st["cw"].shape != np.shape(cp.candidate_w)):
@@ -1906,13 +1915,13 @@ class WheelRailSolver:
         np.copyto(st["cg"], cp.candidate_gap)
         np.copyto(st["x"], self._creep_stiffness)
         np.copyto(st["Jc"], Jc)
-        st["ref"] = (lam, pre["nw"], pre["Qw"], wheel_com, pre["Tw"], pre["C"], pre["eps"],
-                     pre["speed"], None if sec is None else sec["wheel"])
+        st["ref"] = (lam, pre.nw, pre.Qw, wheel_com, pre.Tw, pre.C, pre.eps,
+                     pre.speed, None if sec is None else sec["wheel"])
 
-    def _jump_kick_of(self, pre: dict, lam: np.ndarray, sec: dict | None, st: dict,
+    def _jump_kick_of(self, pre: StepFrame, lam: np.ndarray, sec: dict | None, st: dict,
                       wheel_com: np.ndarray) -> np.ndarray | None:
         """The kick correction of this step's jumps against the last step's state ``st``."""
-        cp = pre["cp"]
+        cp = pre.cp
         lam0, nw0, Qw0, com0, Tw0, C0, eps0, speed0, sec0 = st["ref"]
         held = np.zeros(self.n, dtype=bool)
         for wheels in (sec0, None if sec is None else sec["wheel"]):
@@ -1929,18 +1938,18 @@ class WheelRailSolver:
         zero = np.zeros(j.size)
         nothing = np.zeros((j.size, 3))
         normal_jump = (
-            _cj.contact_wrenches(lam[j], nothing, pre["nw"][j], pre["Tw"][j], pre["Qw"][j],
+            _cj.contact_wrenches(lam[j], nothing, pre.nw[j], pre.Tw[j], pre.Qw[j],
                                  wheel_com[j])[0]
             - _cj.contact_wrenches(lam0[j], nothing, nw0[j], Tw0[j], Qw0[j], com0[j])[0])
         # the creep rows' forcing jump at one velocity v: the creep force −E J_t v of the new
         # contact (its rows, gains E = ε C / V, point and frame) minus the old contact's
-        qvel = pre["qvel"]
-        f_new = -np.einsum("nij,nj->ni", (pre["eps"][j] / pre["speed"][j])[:, None, None]
-                           * pre["C"][j], np.einsum("nkv,v->nk", pre["Jc"][j], qvel))
+        qvel = pre.qvel
+        f_new = -np.einsum("nij,nj->ni", (pre.eps[j] / pre.speed[j])[:, None, None]
+                           * pre.C[j], np.einsum("nkv,v->nk", pre.Jc[j], qvel))
         f_old = -np.einsum("nij,nj->ni", (eps0[j] / speed0[j])[:, None, None] * C0[j],
                            np.einsum("nkv,v->nk", st["Jc"][j], qvel))
         creep_jump = (
-            _cj.contact_wrenches(zero, f_new, pre["nw"][j], pre["Tw"][j], pre["Qw"][j],
+            _cj.contact_wrenches(zero, f_new, pre.nw[j], pre.Tw[j], pre.Qw[j],
                                  wheel_com[j])[1]
             - _cj.contact_wrenches(zero, f_old, nw0[j], Tw0[j], Qw0[j], com0[j])[1])
         kick = np.zeros((self.n, 6))
@@ -1948,7 +1957,7 @@ class WheelRailSolver:
                                       creep_jump)
         return kick
 
-    def _contact_candidates(self, pre: dict, gap: np.ndarray, h: float) -> np.ndarray:
+    def _contact_candidates(self, pre: StepFrame, gap: np.ndarray, h: float) -> np.ndarray:
         """Wheels whose main normal row may be active at the end of this step: the engaged
         ones, and released ones that may need force this step. A row holds J v⁺ ≥ −β g / h
         (g > 0: the approach it allows), so a released one can need force only if
@@ -1959,8 +1968,8 @@ class WheelRailSolver:
         released = np.flatnonzero(~self.engaged)
         if released.size:
             candidate[released] = self._may_carry(
-                gap[released] * pre["cos_a"][released],
-                pre["Jn_rate"][released] @ pre["qvel"], h)
+                gap[released] * pre.cos_a[released],
+                pre.Jn_rate[released] @ pre.qvel, h)
         return candidate
 
     def _may_carry(self, gap_n: np.ndarray, rate: np.ndarray, h: float) -> np.ndarray:
@@ -1980,7 +1989,7 @@ class WheelRailSolver:
         Jr = J if sec["J_rate"] is sec["J"] else sec["J_rate"][active2]
         return (J, Jr, sec["gap"][active2], sec["carrier"][active2])
 
-    def _active_set(self, d: mujoco.MjData, pre: dict, a0, H, P, h: float,
+    def _active_set(self, d: mujoco.MjData, pre: StepFrame, a0, H, P, h: float,
                     candidate: np.ndarray, sec: dict | None = None,
                     cand2: np.ndarray | None = None):
         """The unilateral normal contact of (1.4): which candidate rows hold h1 = 0 this step.
@@ -2002,7 +2011,7 @@ class WheelRailSolver:
         """
         n = self.n
         m2 = 0 if sec is None else sec["wheel"].size
-        gap = np.asarray(pre["cp"].gap)
+        gap = np.asarray(pre.cp.gap)
         cand = candidate  # (not written below: the loop's sets are act, trial, tested)
         act = candidate & (self.engaged | (gap <= 0))
         if m2:
@@ -2017,7 +2026,7 @@ class WheelRailSolver:
             if self._fast and self.sparse_solve:
                 lam, F, negative = self._solve_common_fast(pre, a0, P, h, act)
             else:
-                lam, F, _ = self._solve_system(pre, a0, H, P, h, act, pre["qvel"])
+                lam, F, _ = self._solve_system(pre, a0, H, P, h, act, pre.qvel)
                 negative = (act & (lam < 0)).any()
             if not negative:
                 return lam, F, act, _NO_SECOND_F, _NO_SECOND_B
@@ -2028,7 +2037,7 @@ class WheelRailSolver:
             # that solution: the same solve and test, without its bookkeeping (the loop runs
             # from here where a row pulls)
             extra = self._extra_rows(sec, act[n:])
-            lam, F, lx = self._solve_system(pre, a0, H, P, h, act[:n], pre["qvel"],
+            lam, F, lx = self._solve_system(pre, a0, H, P, h, act[:n], pre.qvel,
                                             extra=extra)
             if not ((act[:n] & (lam < 0)).any() or (lx < 0).any()):
                 lam2 = np.zeros(m2)
@@ -2039,7 +2048,7 @@ class WheelRailSolver:
         best = None
         for _ in range(LCP_MAX_SOLVES_PER_ROW * (n + m2) + 2):
             extra = None if m2 == 0 else self._extra_rows(sec, act[n:])
-            lam, F, lx = self._solve_system(pre, a0, H, P, h, act[:n], pre["qvel"],
+            lam, F, lx = self._solve_system(pre, a0, H, P, h, act[:n], pre.qvel,
                                             extra=extra)
             lam_all = np.zeros(n + m2)
             lam_all[:n] = lam
@@ -2069,7 +2078,7 @@ class WheelRailSolver:
             trial[i] = True
             extra = None if m2 == 0 else self._extra_rows(sec, trial[n:])
             d.efc_force[: d.nefc] = f0
-            lam_t, F_t, lx_t = self._solve_system(pre, a0, H, P, h, trial[:n], pre["qvel"],
+            lam_t, F_t, lx_t = self._solve_system(pre, a0, H, P, h, trial[:n], pre.qvel,
                                                   extra=extra)
             lam_i = lam_t[i] if i < n else lx_t[np.count_nonzero(trial[n: i])]
             if lam_i > 0:
@@ -2081,7 +2090,7 @@ class WheelRailSolver:
         if best is None:  # no all-nonnegative set within the bound: every row released
             act = np.zeros(n + m2, dtype=bool)
             extra = None
-            lam, F, _ = self._solve_system(pre, a0, H, P, h, act[:n], pre["qvel"])
+            lam, F, _ = self._solve_system(pre, a0, H, P, h, act[:n], pre.qvel)
             best = (lam, F, np.zeros(m2), act, self._qacc_next_or_none(),
                     d.efc_force[: d.nefc].copy())
         lam, F, lam2, act, qn, ef = best
@@ -2090,20 +2099,21 @@ class WheelRailSolver:
         d.efc_force[: d.nefc] = ef
         return lam, F, act[:n], lam2, act[n:]
 
-    def _lcp_screen(self, pre: dict, sec: dict | None, rows: np.ndarray, h: float) -> np.ndarray:
+    def _lcp_screen(self, pre: StepFrame, sec: dict | None, rows: np.ndarray, h: float
+                    ) -> np.ndarray:
         """(k,) bool: inactive candidate rows (indices: main rows < n, then second rows) whose
         w = J v⁺ + β g / h at the current solution's v⁺ ≈ v + h qacc is above
         :data:`LCP_SCREEN_SPEED`: they stay inactive without a trial solve. (v⁺ leaves out the
         integrator's implicit damping, O(h² D/M qacc) ≪ the margin for a railway vehicle's
         suspension.)"""
         n = self.n
-        v_plus = pre["qvel"] + h * self._qacc_next
-        gap = np.asarray(pre["cp"].gap) * pre["cos_a"]
+        v_plus = pre.qvel + h * self._qacc_next
+        gap = np.asarray(pre.cp.gap) * pre.cos_a
         w = np.empty(rows.size)
         main = rows < n
         if main.any():
             i = rows[main]
-            w[main] = pre["Jn_rate"][i] @ v_plus + self.options.beta * gap[i] / h
+            w[main] = pre.Jn_rate[i] @ v_plus + self.options.beta * gap[i] / h
         if (~main).any():
             j = rows[~main] - n
             w[~main] = sec["J_rate"][j] @ v_plus + self.options.beta * sec["gap"][j] / h
@@ -2215,10 +2225,10 @@ class WheelRailSolver:
         tip = self.flange_tip_w
         g = self._geo
         if self._fast and isinstance(g, dict):  # one compiled test, nothing more when all is well
-            if not _jit.derail_flags_kernel(w, gap, g["side"], tip, self.engaged,
-                                            LIFT_DERAIL_GAP, g["climbed"], g["lifted"]):
+            if not _jit.derail_flags_kernel(w, gap, g.side, tip, self.engaged,
+                                            LIFT_DERAIL_GAP, g.climbed, g.lifted):
                 return
-        side = g["side"] if isinstance(g, dict) else np.asarray(self.vehicle.side_sign)
+        side = g.side if isinstance(g, dict) else np.asarray(self.vehicle.side_sign)
         # the flange is at s < 0, i.e. w·side < 0; past the tip: w·side < tip·side
         climbed = np.isfinite(tip) & (w * side < tip * side)
         for i in np.flatnonzero(climbed) if climbed.any() else ():
@@ -2231,20 +2241,20 @@ class WheelRailSolver:
                                          float(gap[i])))
             self.stop_requested = True
 
-    def _apply(self, d: mujoco.MjData, pre: dict, lam: np.ndarray, F: np.ndarray) -> None:
+    def _apply(self, d: mujoco.MjData, pre: StepFrame, lam: np.ndarray, F: np.ndarray) -> None:
         """Normal force on the carrier at Q, creep force and spin moment on the wheel body."""
-        Tw, nw = pre["Tw"], pre["nw"]
+        Tw, nw = pre.Tw, pre.nw
         if self._fast:
             _jit.apply_contact_kernel(d.xfrc_applied, self.carrier_body, self.wheel_body,
-                                      pre["Qw"], d.xipos, np.ascontiguousarray(lam, dtype=float),
+                                      pre.Qw, d.xipos, np.ascontiguousarray(lam, dtype=float),
                                       np.ascontiguousarray(F, dtype=float), nw, Tw)
             return
         fN = lam[:, None] * nw
         ft = F[:, 0:1] * Tw[:, 0] + F[:, 1:2] * Tw[:, 1]
         mz = F[:, 2:3] * Tw[:, 2]
         xf = np.zeros((d.xfrc_applied.shape[0], 6))
-        np.add.at(xf, self.carrier_body, np.concatenate([fN, _cross(pre["rc"], fN)], axis=1))
-        np.add.at(xf, self.wheel_body, np.concatenate([ft, _cross(pre["rw"], ft) + mz], axis=1))
+        np.add.at(xf, self.carrier_body, np.concatenate([fN, _cross(pre.rc, fN)], axis=1))
+        np.add.at(xf, self.wheel_body, np.concatenate([ft, _cross(pre.rw, ft) + mz], axis=1))
         d.xfrc_applied[:] += xf
 
     def _apply_flange(self, d: mujoco.MjData, Ff: np.ndarray) -> None:
@@ -2259,21 +2269,21 @@ class WheelRailSolver:
         d.xfrc_applied[:] += xf
 
     def _record(self, pre, lam, F, Ff, FNf, wf, lifting, gap) -> StepContact:
-        cp = pre["cp"]
-        hz = pre["hz"]
+        cp = pre.cp
+        hz = pre.hz
         # the contact's arrays are views of the geometry's reused buffers on the fast path:
         # the StepContact owns copies
         return StepContact(
-            normal_force=lam, gap=np.array(gap), Q=pre["Qw"], P=pre["Pw"], T=pre["Tw"],
-            normal=pre["nw"], creepage=pre["xi"], creep_force=F, saturation=pre["eps"],
+            normal_force=lam, gap=np.array(gap), Q=pre.Qw, P=pre.Pw, T=pre.Tw,
+            normal=pre.nw, creepage=pre.xi, creep_force=F, saturation=pre.eps,
             flange_force=Ff, flange_normal_force=FNf, flange_w=wf,
-            semi_axes=(pre["semi_axes"] if "semi_axes" in pre else
+            semi_axes=(pre.semi_axes if pre.semi_axes is not None else
                        np.stack([np.asarray(hz.a), np.asarray(hz.b)], axis=1)),
-            speed=pre["speed"], contact_angle=np.array(cp.contact_angle),
+            speed=pre.speed, contact_angle=np.array(cp.contact_angle),
             rolling_radius=np.array(cp.rolling_radius), w=np.array(cp.w),
-            lifting=lifting, engaged=self.engaged.copy(), frame_R=pre["R"],
-            frame_origin=pre["origin"], kalker=pre["kalker"], x_local=pre["x_loc"],
-            RG_local=pre["RG_loc"],
+            lifting=lifting, engaged=self.engaged.copy(), frame_R=pre.R,
+            frame_origin=pre.origin, kalker=pre.kalker, x_local=pre.x_loc,
+            RG_local=pre.RG_loc,
         )
 
     # ------------------------------------------------------------------ contact mode
@@ -2306,7 +2316,7 @@ class WheelRailSolver:
         h = m.opt.timestep
         self._flange_apply = None
         pre = self._prepare(m, d)
-        cp = pre["cp"]
+        cp = pre.cp
         gap = np.asarray(cp.gap)
         g_world, g_wheel = self._contact_geoms(m)
         cosa = 1.0 / np.sqrt(1.0 + np.asarray(cp.tan_alpha) ** 2)
@@ -2314,7 +2324,7 @@ class WheelRailSolver:
         # the second contacts of two-point pairs are injected too (MuJoCo decides whether they
         # carry); only those the candidate rule lets in (the equality mode's rows)
         inj2 = (np.zeros(0, dtype=bool) if sec is None
-                else self._second_candidates(sec, pre["qvel"], h))
+                else self._second_candidates(sec, pre.qvel, h))
         # The creep forces are implicit: they need the end-of-step velocity, which depends on
         # which contacts carry and how much. MuJoCo's own solve can only say that after the
         # creep forces are known (its pre-creep solve leaves a flange that only the lateral
@@ -2326,9 +2336,9 @@ class WheelRailSolver:
             m, d, pre, sec, h)
         self.engaged = active
         first = d.ncon
-        pos = pre["Qw"]
-        nrm = pre["nw"]
-        t1s = pre["Tw"][:, 0]
+        pos = pre.Qw
+        nrm = pre.nw
+        t1s = pre.Tw[:, 0]
         dist = gap * cosa
         wheel_of = np.arange(self.n)
         if inj2.any():
@@ -2381,7 +2391,7 @@ class WheelRailSolver:
         joint = active if sec is None else np.concatenate([active, act2[inj2]])
         if np.array_equal(N_all > 0, joint):
             _l, F, _ = self._solve_system(pre, a0, H, P, h, np.zeros(self.n, dtype=bool),
-                                          pre["qvel"], fixed_normal=np.maximum(N_all[: self.n],
+                                          pre.qvel, fixed_normal=np.maximum(N_all[: self.n],
                                                                                1e-9))
         else:
             F = F_joint
@@ -2395,7 +2405,7 @@ class WheelRailSolver:
         # the normal force is MuJoCo's solution with the creep forces present: read after step2
         return self._record(pre, N_now, F, Ff, FNf, wf, np.zeros(self.n, dtype=bool), gap)
 
-    def _frame_rate_aref(self, d: mujoco.MjData, pre: dict, first: int,
+    def _frame_rate_aref(self, d: mujoco.MjData, pre: StepFrame, first: int,
                          sec: dict | None = None, inj2: np.ndarray | None = None) -> None:
         """Add the local track frame's motion to the injected contacts' reference acceleration.
 
@@ -2405,11 +2415,11 @@ class WheelRailSolver:
         tracks the rail with the lag of its damping term ``B``: measured ~0.1 mm penetration at
         20 m/s on a 0.06/20 m ramp. ``aref = −B (J_n v + r) − K·imp·pos`` with ``r = (Jn_rate −
         J_n) v`` restores it (the force keeps MuJoCo's row, along the rail normal)."""
-        if self._straight or pre["Jn_rate"] is pre["Jn"]:
+        if self._straight or pre.Jn_rate is pre.Jn:
             return
-        extra = (pre["Jn_rate"] - pre["Jn"]) @ pre["qvel"]
+        extra = (pre.Jn_rate - pre.Jn) @ pre.qvel
         if sec is not None and inj2.any() and sec["J_rate"] is not sec["J"]:
-            extra = np.concatenate([extra, ((sec["J_rate"] - sec["J"])[inj2]) @ pre["qvel"]])
+            extra = np.concatenate([extra, ((sec["J_rate"] - sec["J"])[inj2]) @ pre.qvel])
         if not np.any(extra):
             return
         for k in range(extra.size):
@@ -2498,6 +2508,20 @@ def velocity_map_used(m: mujoco.MjModel) -> bool:
 
 
 _NO_GAP = np.zeros(0)  # no extra rows (solve_inputs_kernel)
+
+
+def _frame_geometry(f: StepFrame, cp: Any, R: np.ndarray, origin: np.ndarray,
+                    x_loc: np.ndarray, RG_loc: np.ndarray, Qw: np.ndarray, Pw: np.ndarray,
+                    Tw: np.ndarray, nw: np.ndarray) -> None:
+    """The step frame's track-frame and contact-point fields."""
+    f.cp, f.R, f.origin, f.x_loc, f.RG_loc = cp, R, origin, x_loc, RG_loc
+    f.Qw, f.Pw, f.Tw, f.nw = Qw, Pw, Tw, nw
+
+
+def _frame_creep(f: StepFrame, kal: np.ndarray, xi: np.ndarray, speed: np.ndarray,
+                 C: np.ndarray, eps: np.ndarray, hz: Any, semi: np.ndarray | None) -> None:
+    """The step frame's creep-term fields (1.27–1.30)."""
+    f.kalker, f.xi, f.speed, f.C, f.eps, f.hz, f.semi_axes = kal, xi, speed, C, eps, hz, semi
 
 
 def _extrapolated_hint(s: np.ndarray, s_prev: np.ndarray | None) -> np.ndarray:

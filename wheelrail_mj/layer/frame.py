@@ -1,0 +1,159 @@
+"""The layer's per-step data as typed objects instead of dicts keyed by strings.
+
+* :class:`StepFrame`: what one step of the layer computes before its solve (track frames,
+  contact points, constraint rows, creep terms), one field per array. One instance per layer,
+  made once; every step's stages assign its fields (docs/architecture.md, "The step frame").
+  Fields the active path does not compute are None (e.g. the Jacobian blocks ``jpc`` ...
+  exist only on the numpy reference path).
+* :class:`PackedGeometry`: the packed geometry path's buffers and constants (fixed per model:
+  the contact kernels' data, the double-buffered search output, scratch arrays), built once at
+  the first step where the path applies.
+
+Shapes: n wheels, nv MuJoCo dofs. Frames: {IC} is a wheel's local track frame (§1.2.2, (1.24)),
+world is MuJoCo's. Units SI (docs/conventions.md).
+
+The arrays a step's fields point to are not overwritten by the next step where something keeps
+them across steps (the contact-jump tracking holds references to λ, the frames, the points and
+the creep terms of the last step): a stage assigns fresh arrays or views of buffers that are
+copied where kept.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+
+@dataclass(slots=True, eq=False)
+class StepFrame:
+    """One step's geometry, rows and creep terms (all None until the first step).
+
+    Track frames and contact search (§1.2.1–1.2.2)
+    ----------------------------------------------
+    cp : geometry.ContactPoint of the n main contacts (in {IC}; w, ϑ (1.3), Q, P, gap h1 (1.4),
+        contact frames T and R (1.2, 1.7), tan α (1.8), curvatures)
+    R : (n, 3, 3) rows IC1, IC2, IC3 of each wheel's local track frame in world
+    origin : (n, 3) [m] the local track frame's origin C in world
+    x_loc : (n, 3) [m] wheel centre G in {IC}
+    RG_loc : (n, 3, 3) the frozen wheel's frame {X} in {IC}
+
+    Contact points and constraint rows (1.12–1.15, 1.27–1.29)
+    ---------------------------------------------------------
+    Qw, Pw : (n, 3) [m] wheel and rail contact points in world
+    Tw : (n, 3, 3) rows T1, T2, T3 of the contact frame {T} in world
+    nw : (n, 3) rail normal R3 in world (the normal force's direction)
+    Jn : (n, nv) normal rows R3ᵀ J_Q (1.14–1.15) [-]
+    Jn_rate : (n, nv) the rows of the gap rate (Jn plus the cant ramp's frame-rate part)
+    cos_a : (n,) cos α of the contact angle (1.8)
+    Jc : (n, 3, nv) creep rows T1ᵀ J_Q, T2ᵀ J_Q (1.27–1.28) and T3ᵀ J_ω (1.29)
+    qvel : (nv,) [m/s, rad/s] MuJoCo's velocity at the step start (a copy)
+    Jc_qvel : (3n,) Jc qvel (compiled paths) or None
+    rc, rw : (n, 3) [m] Q − centre of mass of the carrier / wheel body (numpy paths) or None
+    jpc, jrc, jpw, jrw : (n, 3, nv) translational / rotational Jacobians of the carrier and
+        wheel bodies at their centres of mass (numpy reference path) or None
+
+    Creep terms (1.27–1.30, §1.3)
+    -----------------------------
+    xi : (n, 3) creepages ξx, ξy [-], ξsp [1/m] at the mid-step velocity
+    speed : (n,) [m/s] rolling speed V of (1.27)
+    C : (n, 3, 3) creep-coefficient blocks of (1.30) (G a b c_ij, [N], [N m], [N m²])
+    kalker : (n, 4) Kalker's k11, k22, k23, k33
+    eps : (n,) secant saturation factor ε of the creep law [-]
+    hz : the Hertz ellipses (mechanics.HertzContact, or an object with a, b [m])
+    semi_axes : (n, 2) [m] Hertz a, b (compiled creep path) or None
+    """
+
+    cp: Any = None
+    R: np.ndarray | None = None
+    origin: np.ndarray | None = None
+    x_loc: np.ndarray | None = None
+    RG_loc: np.ndarray | None = None
+    Qw: np.ndarray | None = None
+    Pw: np.ndarray | None = None
+    Tw: np.ndarray | None = None
+    nw: np.ndarray | None = None
+    Jn: np.ndarray | None = None
+    Jn_rate: np.ndarray | None = None
+    cos_a: np.ndarray | None = None
+    Jc: np.ndarray | None = None
+    qvel: np.ndarray | None = None
+    Jc_qvel: np.ndarray | None = None
+    rc: np.ndarray | None = None
+    rw: np.ndarray | None = None
+    jpc: np.ndarray | None = None
+    jrc: np.ndarray | None = None
+    jpw: np.ndarray | None = None
+    jrw: np.ndarray | None = None
+    xi: np.ndarray | None = None
+    speed: np.ndarray | None = None
+    C: np.ndarray | None = None
+    kalker: np.ndarray | None = None
+    eps: np.ndarray | None = None
+    hz: Any = None
+    semi_axes: np.ndarray | None = None
+
+
+@dataclass(slots=True, eq=False)
+class PackedGeometry:
+    """The packed geometry path's fixed data and buffers (one per layer, built once).
+
+    gk : the compiled contact kernels' module (:mod:`wheelrail_mj.kernels.geometry_kernel`)
+    kd : the contact surfaces' kernel data (:func:`wheelrail_mj.geometry.kernel_data`)
+    bufs : two search outputs ``(packed (n, N_OUT), cand_w, cand_g)``; they alternate, the
+        previous one being the warm start
+    tread, fl : outputs of the tread re-evaluation and of the flange circle's contact
+    side : (n,) +1 left, −1 right wheel
+    has_wf : (n,) bool, the wheel has a fixed flange point; any_wf: any wheel has one
+    bound : (n,) [m] the flange zone's bound along w (tread choice)
+    w_sel : (n,) [m], bad : (n,) bool   scratch of the tread choice
+    climbed, lifted : (n,) bool   scratch of the derailment test
+    w_fl : (n,) [m] the fixed flange points (0 where none)
+    frames : the alignment's compiled frame entry point (``frames_into``) or None
+    const_roll : True where no cant ramp exists (the frame-rate rows vanish)
+    eye : (n, 3, 3) identity frames (straight track)
+    kap, roll, th : (n,) scratch of the frames (curvature [1/m], cant roll [rad], heading [rad])
+    x_site : (n, 3) [m] the wheel centres G, gathered each step
+    s2, roll2 : (2n,) [m], [rad] scratch of the frame-rate rows (s ± ds and its roll)
+    fl_fused : the flange law runs inlined in the compiled flange kernel
+    v_reg : [m/s] the flange law's slip-velocity regularisation
+    mu : (n,) friction coefficients
+    site_ids : (n,) int64 wheel-centre sites; rootid : (nbody,) int64 MuJoCo's body_rootid
+    pair_bufs : the two-point pairing's two outputs (made at the first pairing) or None
+    cp0, cp1 : the ContactPoint views of ``bufs[0]``, ``bufs[1]`` (made once) or None
+    f2 : the ContactPoint view of the second contacts' output (made once) or None
+    """
+
+    gk: Any
+    kd: Any
+    bufs: list
+    tread: tuple
+    fl: tuple
+    side: np.ndarray
+    has_wf: np.ndarray
+    any_wf: bool
+    bound: np.ndarray
+    w_sel: np.ndarray
+    bad: np.ndarray
+    climbed: np.ndarray
+    lifted: np.ndarray
+    w_fl: np.ndarray
+    frames: Any
+    const_roll: bool
+    eye: np.ndarray
+    kap: np.ndarray
+    roll: np.ndarray
+    th: np.ndarray
+    x_site: np.ndarray
+    s2: np.ndarray
+    roll2: np.ndarray
+    fl_fused: bool
+    v_reg: float
+    mu: np.ndarray
+    site_ids: np.ndarray
+    rootid: np.ndarray
+    pair_bufs: tuple | None = None
+    cp0: Any = None
+    cp1: Any = None
+    f2: Any = None
