@@ -2224,11 +2224,12 @@ class WheelRailSolver:
         the flange tip (flange climb, §1.4.3)."""
         tip = self.flange_tip_w
         g = self._geo
-        if self._fast and isinstance(g, dict):  # one compiled test, nothing more when all is well
+        # one compiled test, nothing more when all is well
+        if self._fast and isinstance(g, PackedGeometry):
             if not _jit.derail_flags_kernel(w, gap, g.side, tip, self.engaged,
                                             LIFT_DERAIL_GAP, g.climbed, g.lifted):
                 return
-        side = g.side if isinstance(g, dict) else np.asarray(self.vehicle.side_sign)
+        side = g.side if isinstance(g, PackedGeometry) else np.asarray(self.vehicle.side_sign)
         # the flange is at s < 0, i.e. w·side < 0; past the tip: w·side < tip·side
         climbed = np.isfinite(tip) & (w * side < tip * side)
         for i in np.flatnonzero(climbed) if climbed.any() else ():
