@@ -1,5 +1,6 @@
-"""The fast path's creep terms as one compiled call (issue 7, fourth round): the Hertz load of
-the previous step's λ, helper G's fused mechanics kernel and the solver's creep outputs.
+"""The fast path's creep terms as one compiled call: the Hertz load of the previous step's λ,
+the fused mechanics kernel (:mod:`wheelrail_mj.kernels.mechanics_kernel`) and the solver's
+creep outputs.
 
 Imported only where numba is (``kernels.mechanics_kernel`` needs it): the solver falls back to
 its separate calls otherwise, and wherever this kernel reports a non-finite load or an input

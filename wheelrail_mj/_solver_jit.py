@@ -13,7 +13,7 @@ arithmetic in three compiled calls:
   implicit creep forces, and its solution: the equations of ``WheelRailSolver._solve_system``;
 - :func:`apply_kernel`: the forces at Q as ``xfrc_applied`` (force at the centre of mass and
   the moment ``(Q − c) × F``), accumulated per body.
-- the per-step glue on the contact kernels' packed rows (issue 7, second round):
+- the per-step glue on the contact kernels' packed rows:
   :func:`local_coords_kernel` (G and RG in {IC}), :func:`tread_select_kernel` (the tread
   contact of a wheel with a fixed flange point), :func:`prepare_rows_kernel` (world contact
   frames, the 6n rows, their products with qvel along the dof chains, the mechanics inputs),
@@ -623,9 +623,9 @@ def derail_flags_kernel(w, gap, side, tip, engaged, lift_gap, climbed, lifted):
 
 
 # ---------------------------------------------------------------------------------------------
-# Issue 7, third round: the per-step bookkeeping that was still numpy glue (the two-point
-# pairing test, the solve's inputs, the second contacts' rows and forces), one compiled call
-# each. Same equations as the numpy code they replace (tests/test_perf_kernels2.py).
+# The per-step bookkeeping of two-point contact and the solve's inputs (the pairing test, the
+# solve's inputs, the second contacts' rows and forces), one compiled call each. Same equations
+# as the numpy path's code (tests/test_perf_kernels2.py).
 
 
 @_jit

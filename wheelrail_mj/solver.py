@@ -1,7 +1,8 @@
 """The per-step wheel/rail layer: normal contact as an equality solved in a custom loop coupled
 to MuJoCo's constraint solver, linearly implicit creep, flange forces (Samin & Fisette §1.2–1.4).
 
-This is the one file that holds the custom solver loop. One step of :class:`WheelRailSolver`:
+The stages of the step, the step frame and where each equation of the seed lives:
+docs/architecture.md. One step of :class:`WheelRailSolver`:
 
 1. **Geometry** (§1.2.1, §1.2.2). The frozen-wheel poses (``site_xpos``, ``site_xmat``) are
    expressed in each wheel's local straight track {IC} (tangent at the point C of the curve,
@@ -17,7 +18,8 @@ This is the one file that holds the custom solver loop. One step of :class:`Whee
    ``mj_fwdAcceleration``, ``mj_fwdConstraint``). An extra generalised force f changes it by
    ``H⁻¹ f`` with ``H = M + J_cᵀ diag(efc_D) J_c`` over MuJoCo's *active* rows (``efc_state``
    quadratic): the Newton/CG cost is quadratic on the active set, so this is exact as long as the
-   active set does not change within the step (DESIGN.md: M alone gave 170 µm gaps).
+   active set does not change within the step (M alone gave 170 µm gaps: docs/architecture.md,
+   "Coupling to MuJoCo").
    The integrator's own implicit damping is included: Euler integrates ``dof_damping`` implicitly,
    ``v⁺ = v + h K⁻¹ M qacc`` with ``K = M + h diag(dof_damping)``.
 4. **One linear system** for the normal multipliers λ (one per wheel) and the creep forces
@@ -25,7 +27,8 @@ This is the one file that holds the custom solver loop. One step of :class:`Whee
 
    - ``J_n v⁺ = −β g / h``: velocity-level stabilisation of h1 = 0 (a semi-implicit Euler
      position update then closes the gap in one step to first order; no J̇q̇ term is needed,
-     which avoids the spinning-wheel centripetal term of a generic jacDot, DESIGN.md);
+     which avoids the spinning-wheel centripetal term of a generic jacDot,
+     docs/architecture.md "Coupling to MuJoCo");
    - ``F = −ε C J_t (θ v⁺ + (1 − θ) v) / V`` (1.30, linearly implicit creep, θ-method, see
      "Creep in time" below): C holds Kalker's k11, k22, k23, k33 with the Hertz ellipse of the
      previous step's λ, as the seed does; ε the secant saturation factor of the creep law
@@ -161,7 +164,8 @@ BAUMGARTE_BETA = 0.25
 # stiff damper instead of dividing by a vanishing speed.
 SPEED_EPS = 0.05
 # Contact-mode (injected condim-1 contact) impedance: solimp ~ 1 makes the constraint near-hard,
-# solref time constant of two steps and critical damping (DESIGN.md: gap < 1 µm at 2e-4 s).
+# solref time constant of two steps and critical damping (gap < 1 µm at 2e-4 s:
+# docs/architecture.md, "Coupling to MuJoCo").
 CONTACT_SOLIMP = (0.9999, 0.9999, 0.001, 0.5, 2.0)
 CONTACT_SOLREF_STEPS = 2.0
 # A gap beyond this (m) on a released wheel while it flies is still 'in the air'; a wheel whose
@@ -1408,7 +1412,7 @@ class WheelRailSolver:
 
     def _creep_terms_fused(self, out: StepFrame, vQ: np.ndarray, omega3: np.ndarray,
                            vG: np.ndarray, world: tuple | None = None) -> StepFrame:
-        """:meth:`_creep_terms` as one call of helper G's fused mechanics kernel
+        """:meth:`_creep_terms` as one call of the fused mechanics kernel
         (:func:`wheelrail_mj.kernels.mechanics.mechanics_plan`: creepages 1.27–1.29, Hertz and
         the creep law's coefficients and saturation, same equations)."""
         cp, Tw = out.cp, out.Tw

@@ -1,4 +1,4 @@
-"""Compiled (numba) kernels of the per-step contact geometry and mechanics (issue 7).
+"""Compiled (numba) kernels of the per-step contact geometry and mechanics.
 
 This package's ``__init__`` is light: it only chooses the backend. The numba modules
 (:mod:`.geometry_kernel`, :mod:`.mechanics_kernel`) are imported, and their functions compiled
