@@ -1,5 +1,5 @@
-"""The compiled two-point bookkeeping and solve inputs of the fast path (issue 7, third round)
-against the numpy code they replace, which stays the reference path (``fast=False``).
+"""The compiled two-point bookkeeping and solve inputs of the fast path against the numpy code
+of the reference path (``fast=False``).
 
 Tolerances: the kernels do the same arithmetic in another summation order (loops instead of
 einsum / BLAS dots), so results agree to round-off: relative 1e-15 per operation, a few dozen
@@ -101,11 +101,11 @@ def two_point_checks() -> dict:
         sim.step()
 
     def ref(fn, *a):
-        s._fast = False
+        s.set_fast(False)  # the numpy versions of the stages too
         try:
             return fn(*a)
         finally:
-            s._fast = True
+            s.set_fast(True)
 
     def keep(key: str, err: float) -> None:
         worst[key] = max(worst.get(key, 0.0), float(err))

@@ -11,8 +11,6 @@ arithmetic in three compiled calls:
 - :func:`solve_system_kernel`: ``H = M + J_cᵀ diag(efc_D) J_c`` over MuJoCo's active rows
   (from its sparse ``efc_J``), ``G = h K⁻¹ M H⁻¹ [J_nᵀ J_tᵀ]``, the (k × k) system for λ and the
   implicit creep forces, and its solution: the equations of ``WheelRailSolver._solve_system``;
-- :func:`apply_kernel`: the forces at Q as ``xfrc_applied`` (force at the centre of mass and
-  the moment ``(Q − c) × F``), accumulated per body.
 - the per-step glue on the contact kernels' packed rows:
   :func:`local_coords_kernel` (G and RG in {IC}), :func:`tread_select_kernel` (the tread
   contact of a wheel with a fixed flange point), :func:`prepare_rows_kernel` (world contact
@@ -248,33 +246,6 @@ def solve_system_kernel(M, nefc, sparse, rownnz, rowadr, colind, efc_J, efc_D, e
     Jv = Jrow @ vfree
     return layer_solve(JG, np.arange(k), k, kn, E, theta_min, stiffness_out, b_normal, Jv,
                        implicit, Jc_qvel)
-
-
-@_jit
-def apply_kernel(xfrc, carrier, wheel, rc, rw, fN, ft, mz):
-    """Add the normal force fN (n,3) at Q on the carrier bodies and the creep force ft (n,3) at
-    Q plus the spin moment mz (n,3) on the wheel bodies to ``xfrc_applied`` (nbody, 6)."""
-    for i in range(carrier.shape[0]):
-        c = carrier[i]
-        xfrc[c, 0] += fN[i, 0]
-        xfrc[c, 1] += fN[i, 1]
-        xfrc[c, 2] += fN[i, 2]
-        xfrc[c, 3] += rc[i, 1] * fN[i, 2] - rc[i, 2] * fN[i, 1]
-        xfrc[c, 4] += rc[i, 2] * fN[i, 0] - rc[i, 0] * fN[i, 2]
-        xfrc[c, 5] += rc[i, 0] * fN[i, 1] - rc[i, 1] * fN[i, 0]
-        w = wheel[i]
-        xfrc[w, 0] += ft[i, 0]
-        xfrc[w, 1] += ft[i, 1]
-        xfrc[w, 2] += ft[i, 2]
-        xfrc[w, 3] += rw[i, 1] * ft[i, 2] - rw[i, 2] * ft[i, 1] + mz[i, 0]
-        xfrc[w, 4] += rw[i, 2] * ft[i, 0] - rw[i, 0] * ft[i, 2] + mz[i, 1]
-        xfrc[w, 5] += rw[i, 0] * ft[i, 1] - rw[i, 1] * ft[i, 0] + mz[i, 2]
-
-
-# ---------------------------------------------------------------------------------------------
-# Per-step glue of the fast path: the frame transforms, the tread/flange selection and the
-# flange force, each one compiled call on the packed arrays of the contact kernels (column
-# layout: wheelrail_mj.kernels.layout O_*), instead of ~10 small numpy calls each.
 
 
 @_jit
@@ -572,56 +543,6 @@ def prepare_rows_kernel(packed, R, origin, x_site, frame_R, cdof, subtree_com, b
             curv[c, i] = packed[i, O_CURV + c]
 
 
-@_jit
-def apply_contact_kernel(xfrc, carrier, wheel, Qw, xipos, lam, F, nw, Tw):
-    """:func:`apply_kernel` from the solution itself: normal force ``λ R3`` at Q on the carrier,
-    creep force ``F1 T1 + F2 T2`` at Q and spin moment ``M3 T3`` on the wheel (1.14–1.15,
-    1.27–1.30), lever arms from the bodies' centres of mass ``xipos``."""
-    for i in range(carrier.shape[0]):
-        c = carrier[i]
-        w = wheel[i]
-        fn0 = lam[i] * nw[i, 0]
-        fn1 = lam[i] * nw[i, 1]
-        fn2 = lam[i] * nw[i, 2]
-        rc0 = Qw[i, 0] - xipos[c, 0]
-        rc1 = Qw[i, 1] - xipos[c, 1]
-        rc2 = Qw[i, 2] - xipos[c, 2]
-        xfrc[c, 0] += fn0
-        xfrc[c, 1] += fn1
-        xfrc[c, 2] += fn2
-        xfrc[c, 3] += rc1 * fn2 - rc2 * fn1
-        xfrc[c, 4] += rc2 * fn0 - rc0 * fn2
-        xfrc[c, 5] += rc0 * fn1 - rc1 * fn0
-        ft0 = F[i, 0] * Tw[i, 0, 0] + F[i, 1] * Tw[i, 1, 0]
-        ft1 = F[i, 0] * Tw[i, 0, 1] + F[i, 1] * Tw[i, 1, 1]
-        ft2 = F[i, 0] * Tw[i, 0, 2] + F[i, 1] * Tw[i, 1, 2]
-        rw0 = Qw[i, 0] - xipos[w, 0]
-        rw1 = Qw[i, 1] - xipos[w, 1]
-        rw2 = Qw[i, 2] - xipos[w, 2]
-        xfrc[w, 0] += ft0
-        xfrc[w, 1] += ft1
-        xfrc[w, 2] += ft2
-        xfrc[w, 3] += rw1 * ft2 - rw2 * ft1 + F[i, 2] * Tw[i, 2, 0]
-        xfrc[w, 4] += rw2 * ft0 - rw0 * ft2 + F[i, 2] * Tw[i, 2, 1]
-        xfrc[w, 5] += rw0 * ft1 - rw1 * ft0 + F[i, 2] * Tw[i, 2, 2]
-
-
-@_jit
-def derail_flags_kernel(w, gap, side, tip, engaged, lift_gap, climbed, lifted):
-    """WheelRailSolver._check_derail's tests: ``climbed`` = contact past the flange tip
-    (``w·side < tip·side``, tip known), ``lifted`` = released wheel with gap > lift_gap;
-    returns how many wheels have either."""
-    count = 0
-    for i in range(w.shape[0]):
-        c = np.isfinite(tip[i]) and w[i] * side[i] < tip[i] * side[i]
-        lf = (not engaged[i]) and gap[i] > lift_gap
-        climbed[i] = c
-        lifted[i] = lf
-        if c or lf:
-            count += 1
-    return count
-
-
 # ---------------------------------------------------------------------------------------------
 # The per-step bookkeeping of two-point contact and the solve's inputs (the pairing test, the
 # solve's inputs, the second contacts' rows and forces), one compiled call each. Same equations
@@ -788,59 +709,6 @@ def second_rows_kernel(fp, idx, R, origin, carrier, wheel, x_site, frame_R, cdof
                 acc += rows[m + 3 * k + a, j] * qvel[j]
             v_mat[k, a] = acc
     return any_rate
-
-
-@_jit
-def second_friction_kernel(xfrc, wheel_body, Q, xipos, v_mat, normal, prev, mu, eps, ft):
-    """The second contacts' dry friction (:func:`wheelrail_mj.mechanics.flange.dry_friction`,
-    §1.4.3): ft (m, 3) = −μ N_prev v_t / sqrt(|v_t|² + eps²), added at Q on the wheel bodies to
-    ``xfrc_applied``. Returns whether any N_prev > 0 (else nothing is added, ft is zero)."""
-    m = prev.shape[0]
-    anyp = False
-    for k in range(m):
-        if prev[k] > 0.0:
-            anyp = True
-    if not anyp:
-        for k in range(m):
-            for c in range(3):
-                ft[k, c] = 0.0
-        return False
-    for k in range(m):
-        vn = v_mat[k, 0] * normal[k, 0] + v_mat[k, 1] * normal[k, 1] + v_mat[k, 2] * normal[k, 2]
-        tx = v_mat[k, 0] - vn * normal[k, 0]
-        ty = v_mat[k, 1] - vn * normal[k, 1]
-        tz = v_mat[k, 2] - vn * normal[k, 2]
-        s = -mu[k] * prev[k] / np.sqrt(tx * tx + ty * ty + tz * tz + eps * eps)
-        ft[k, 0] = s * tx
-        ft[k, 1] = s * ty
-        ft[k, 2] = s * tz
-    _add_point_forces(xfrc, wheel_body, Q, xipos, ft)
-    return True
-
-
-@_jit
-def _add_point_forces(xfrc, body, Q, xipos, F):
-    for k in range(body.shape[0]):
-        b = body[k]
-        rx = Q[k, 0] - xipos[b, 0]
-        ry = Q[k, 1] - xipos[b, 1]
-        rz = Q[k, 2] - xipos[b, 2]
-        xfrc[b, 0] += F[k, 0]
-        xfrc[b, 1] += F[k, 1]
-        xfrc[b, 2] += F[k, 2]
-        xfrc[b, 3] += ry * F[k, 2] - rz * F[k, 1]
-        xfrc[b, 4] += rz * F[k, 0] - rx * F[k, 2]
-        xfrc[b, 5] += rx * F[k, 1] - ry * F[k, 0]
-
-
-@_jit
-def second_normal_kernel(xfrc, carrier, Q, xipos, lam, normal, fN):
-    """The second contacts' normal forces fN = λ₂ n (m, 3) at Q on the carriers, added to
-    ``xfrc_applied``."""
-    for k in range(lam.shape[0]):
-        for c in range(3):
-            fN[k, c] = lam[k] * normal[k, c]
-    _add_point_forces(xfrc, carrier, Q, xipos, fN)
 
 
 @_jit

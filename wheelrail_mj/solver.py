@@ -148,6 +148,9 @@ from wheelrail_mj import contact_jump as _cj
 from wheelrail_mj import geometry as _geometry_mod
 from wheelrail_mj import second_contact as _sc
 from wheelrail_mj.kernels.layout import O_ANGLE, O_NCAND, O_VALID
+from wheelrail_mj.layer import events as _events
+from wheelrail_mj.layer import forces as _forces
+from wheelrail_mj.layer.events import LIFT_DERAIL_GAP, LiftEvent  # noqa: F401 - public here
 from wheelrail_mj.layer.frame import PackedGeometry, StepFrame
 
 # Velocity-level stabilisation gain β of h1 (1.4): the step's normal rows hold
@@ -168,9 +171,6 @@ SPEED_EPS = 0.05
 # docs/architecture.md, "Coupling to MuJoCo").
 CONTACT_SOLIMP = (0.9999, 0.9999, 0.001, 0.5, 2.0)
 CONTACT_SOLREF_STEPS = 2.0
-# A gap beyond this (m) on a released wheel while it flies is still 'in the air'; a wheel whose
-# gap exceeds LIFT_DERAIL_GAP has derailed (lifted off its rail by more than the flange needs).
-LIFT_DERAIL_GAP = 0.03
 # A released row is a candidate when β g + h J v ≤ CANDIDATE_GAP_G g h² (it may need force this
 # step, WheelRailSolver._contact_candidates): 10 g bounds the normal acceleration a step of a
 # railway vehicle reaches short of an impact (the unilateral solve then decides; a larger
@@ -365,17 +365,6 @@ class StepContact:
     RG_local: np.ndarray
 
 
-@dataclass(frozen=True)
-class LiftEvent:
-    """A wheel that needed tension (λ < 0) or left its rail."""
-
-    time: float
-    wheel: int
-    name: str
-    kind: str  # "lift" | "derail-lift" | "flange-climb" | "reengage"
-    value: float
-
-
 @dataclass
 class SolverOptions:
     """Options of the per-step layer (see :class:`WheelRailSolver`)."""
@@ -517,6 +506,9 @@ class WheelRailSolver:
         self.flange_w_fixed = np.asarray(
             [_flange_w(wh, sg) for wh, sg in zip(v.wheels, v.side_sign, strict=True)], dtype=float
         )
+        self._event_model = _events.event_model(v.names, v.side_sign, self.flange_tip_w)
+        self._force_model = _forces.ForceModel(self.carrier_body, self.wheel_body)
+        self._bind_stages()
         self.reset()
 
     # ------------------------------------------------------------------ state
@@ -526,6 +518,19 @@ class WheelRailSolver:
         path runs either way."""
         self.options.fast = bool(fast)
         self._fast = bool(fast and _jit.AVAILABLE)
+        self._bind_stages()
+
+    def _bind_stages(self) -> None:
+        """Each moved stage's compiled or numpy version (same signature), chosen here once."""
+        fast = self._fast
+        self._derail_events = (_events.derail_events_compiled if fast
+                               else _events.derail_events_numpy)
+        self._contact_forces = (_forces.contact_forces_compiled if fast
+                                else _forces.contact_forces_numpy)
+        self._second_normal = (_forces.second_normal_compiled if fast
+                               else _forces.second_normal_numpy)
+        self._second_friction = (_forces.second_friction_compiled if fast
+                                 else _forces.second_friction_numpy)
 
     def set_creep_scheme(self, scheme: str) -> None:
         """Switch the creep rows' time discretisation: ``"trapezoidal"`` (default, second
@@ -1839,12 +1844,8 @@ class WheelRailSolver:
             touching |= lifting
             self.stop_requested = True
         if any_lift or (touching != was).any():  # the common step: nothing lifts or lands
-            for i in np.flatnonzero(lifting):
-                self.events.append(LiftEvent(d.time, int(i), self.vehicle.names[i], "lift",
-                                             float(self._lift_lambda[i])))
-            for i in np.flatnonzero(touching & ~was):
-                self.events.append(LiftEvent(d.time, int(i), self.vehicle.names[i],
-                                             "reengage", float(gap[i])))
+            self.events += _events.contact_events(self.vehicle.names, d.time, lifting,
+                                                  touching & ~was, self._lift_lambda, gap)
         self.engaged = active
         self.in_contact = touching
         w_check = np.asarray(cp.w)
@@ -2137,21 +2138,7 @@ class WheelRailSolver:
         prev = self.second_prev[idx]
         if not np.any(prev > 0):
             return np.zeros((idx.size, 3))
-        if self._fast:  # one compiled call: the same law and xfrc_applied sums
-            mu = self._mu_per_wheel()[idx]
-            ft = np.empty((idx.size, 3))
-            _jit.second_friction_kernel(d.xfrc_applied, sec["wheel_body"], sec["Q"], d.xipos,
-                                        sec["v_material"], sec["normal"],
-                                        np.ascontiguousarray(prev), np.ascontiguousarray(mu),
-                                        _sc.FRICTION_SPEED_EPS, ft)
-            return ft
-        mu = np.broadcast_to(np.asarray(self.vehicle.mu, dtype=float), (self.n,))[idx]
-        ft = _sc.dry_friction(sec["v_material"], sec["normal"], prev, mu)
-        rw = sec["Q"] - np.asarray(d.xipos)[sec["wheel_body"]]
-        xf = np.zeros((d.xfrc_applied.shape[0], 6))
-        np.add.at(xf, sec["wheel_body"], np.concatenate([ft, _cross(rw, ft)], axis=1))
-        d.xfrc_applied[:] += xf
-        return ft
+        return self._second_friction(self._force_model, d, sec, prev, self._mu_per_wheel()[idx])
 
     def _mu_per_wheel(self) -> np.ndarray:
         """The vehicle's friction coefficient per wheel (n,), cached on its value (a scalar or
@@ -2172,16 +2159,7 @@ class WheelRailSolver:
         friction, normal force (n,), w (n,)) with the second contacts added."""
         if sec is None:
             return self._second_records(None, None, None, Ff, FNf, wf)
-        if self._fast:
-            _jit.second_normal_kernel(d.xfrc_applied, sec["carrier"], sec["Q"], d.xipos,
-                                      np.ascontiguousarray(lam2, dtype=float), sec["normal"],
-                                      np.empty((lam2.size, 3)))
-            return self._second_records(sec, lam2, ft, Ff, FNf, wf)
-        fN = lam2[:, None] * sec["normal"]
-        rc = sec["Q"] - np.asarray(d.xipos)[sec["carrier"]]
-        xf = np.zeros((d.xfrc_applied.shape[0], 6))
-        np.add.at(xf, sec["carrier"], np.concatenate([fN, _cross(rc, fN)], axis=1))
-        d.xfrc_applied[:] += xf
+        self._second_normal(self._force_model, d, sec, lam2)
         return self._second_records(sec, lam2, ft, Ff, FNf, wf)
 
     def _second_records(self, sec: dict | None, lam2, ft, Ff, FNf, wf):
@@ -2224,43 +2202,18 @@ class WheelRailSolver:
         return Ff, FNf, wf
 
     def _check_derail(self, d: mujoco.MjData, gap: np.ndarray, w: np.ndarray) -> None:
-        """Derailment: a released wheel lifted beyond LIFT_DERAIL_GAP, or a contact point past
-        the flange tip (flange climb, §1.4.3)."""
-        tip = self.flange_tip_w
-        g = self._geo
-        # one compiled test, nothing more when all is well
-        if self._fast and isinstance(g, PackedGeometry):
-            if not _jit.derail_flags_kernel(w, gap, g.side, tip, self.engaged,
-                                            LIFT_DERAIL_GAP, g.climbed, g.lifted):
-                return
-        side = g.side if isinstance(g, PackedGeometry) else np.asarray(self.vehicle.side_sign)
-        # the flange is at s < 0, i.e. w·side < 0; past the tip: w·side < tip·side
-        climbed = np.isfinite(tip) & (w * side < tip * side)
-        for i in np.flatnonzero(climbed) if climbed.any() else ():
-            self.events.append(LiftEvent(d.time, int(i), self.vehicle.names[i], "flange-climb",
-                                         float(w[i])))
-            self.stop_requested = True
-        lifted = ~self.engaged & (gap > LIFT_DERAIL_GAP)
-        for i in np.flatnonzero(lifted) if lifted.any() else ():
-            self.events.append(LiftEvent(d.time, int(i), self.vehicle.names[i], "derail-lift",
-                                         float(gap[i])))
+        """Derailment (stage 11, :mod:`wheelrail_mj.layer.events`): a released wheel lifted
+        beyond LIFT_DERAIL_GAP, or a contact point past the flange tip (flange climb, §1.4.3);
+        either ends the run."""
+        new = self._derail_events(self._event_model, d.time, self.engaged, gap, w)
+        if new:
+            self.events += new
             self.stop_requested = True
 
     def _apply(self, d: mujoco.MjData, pre: StepFrame, lam: np.ndarray, F: np.ndarray) -> None:
-        """Normal force on the carrier at Q, creep force and spin moment on the wheel body."""
-        Tw, nw = pre.Tw, pre.nw
-        if self._fast:
-            _jit.apply_contact_kernel(d.xfrc_applied, self.carrier_body, self.wheel_body,
-                                      pre.Qw, d.xipos, np.ascontiguousarray(lam, dtype=float),
-                                      np.ascontiguousarray(F, dtype=float), nw, Tw)
-            return
-        fN = lam[:, None] * nw
-        ft = F[:, 0:1] * Tw[:, 0] + F[:, 1:2] * Tw[:, 1]
-        mz = F[:, 2:3] * Tw[:, 2]
-        xf = np.zeros((d.xfrc_applied.shape[0], 6))
-        np.add.at(xf, self.carrier_body, np.concatenate([fN, _cross(pre.rc, fN)], axis=1))
-        np.add.at(xf, self.wheel_body, np.concatenate([ft, _cross(pre.rw, ft) + mz], axis=1))
-        d.xfrc_applied[:] += xf
+        """Normal force on the carrier at Q, creep force and spin moment on the wheel body
+        (stage 9, :mod:`wheelrail_mj.layer.forces`)."""
+        self._contact_forces(self._force_model, pre, d, lam, F)
 
     def _apply_flange(self, d: mujoco.MjData, Ff: np.ndarray) -> None:
         if self._flange_apply is None:
