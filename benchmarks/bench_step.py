@@ -20,6 +20,7 @@ import mujoco
 from wheelrail_mj import _solver_jit as solver_jit
 from wheelrail_mj import solver as solver_mod
 from wheelrail_mj import track as track_mod
+from wheelrail_mj.layer import response as response_mod
 from wheelrail_mj.simulation import Simulation
 
 MODELS = ["models/wheelset/wheelset_suspended.xml", "models/bas2000/bas2000.xml",
@@ -150,8 +151,8 @@ def breakdown() -> None:
         T.wrap(s, "_jacobians", "rows / Jacobians")
         T.wrap(solver_mod, "point_rows", "rows / Jacobians")
         T.wrap(s, "_a0_and_maps", "MuJoCo a0 (fwdActuation..Constraint) + M")
-        T.wrap(solver_mod, "constrained_hessian", "Hessian H (+ K^-1 M)")
-        T.wrap(solver_mod, "velocity_map", "Hessian H (+ K^-1 M)")
+        T.wrap(response_mod, "constrained_hessian", "Hessian H (+ K^-1 M)")
+        T.wrap(response_mod, "velocity_map", "Hessian H (+ K^-1 M)")
         T.wrap(s, "_solve_system", "solve (4n x 4n) [fast: sparse Woodbury]")
         if hasattr(s, "_solve_common_fast"):  # the common step's one-call solve
             T.wrap(s, "_solve_common_fast", "solve (4n x 4n) [fast: sparse Woodbury]")

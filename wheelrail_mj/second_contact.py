@@ -34,7 +34,7 @@ import numpy as np
 from wheelrail_mj.mechanics import flange as _flange
 
 # Vertical gap [m] within which a wheel's second gap minimum is paired with its main one: twice
-# the most a step can close (solver.CANDIDATE_GAP_G g h² ≈ 0.1 mm at 1 ms), so a pair forms
+# the most a step can close (layer.selection.CANDIDATE_GAP_G g h² ≈ 0.1 mm at 1 ms), so a pair forms
 # before its row can be needed; the unilateral solve then decides whether it carries.
 SECOND_CONTACT_WINDOW = 2e-4
 # Sliding speed [m/s] below which the dry-friction direction is regularised, F = −μ N v /

@@ -150,8 +150,17 @@ from wheelrail_mj import second_contact as _sc
 from wheelrail_mj.kernels.layout import O_ANGLE, O_NCAND, O_VALID
 from wheelrail_mj.layer import events as _events
 from wheelrail_mj.layer import forces as _forces
+from wheelrail_mj.layer import response as _response
+from wheelrail_mj.layer import selection as _selection
 from wheelrail_mj.layer.events import LIFT_DERAIL_GAP, LiftEvent  # noqa: F401 - public here
 from wheelrail_mj.layer.frame import PackedGeometry, StepFrame
+from wheelrail_mj.layer.response import (  # noqa: F401 - public here
+    constrained_hessian,
+    dense_constraint_jacobian,
+    velocity_map,
+    velocity_map_used,
+)
+from wheelrail_mj.layer.selection import CANDIDATE_GAP_G  # noqa: F401 - public here
 
 # Velocity-level stabilisation gain β of h1 (1.4): the step's normal rows hold
 # J_n v⁺ = −β g / h. That is MuJoCo's reference acceleration J a = −b J v − k g integrated by
@@ -171,11 +180,6 @@ SPEED_EPS = 0.05
 # docs/architecture.md, "Coupling to MuJoCo").
 CONTACT_SOLIMP = (0.9999, 0.9999, 0.001, 0.5, 2.0)
 CONTACT_SOLREF_STEPS = 2.0
-# A released row is a candidate when β g + h J v ≤ CANDIDATE_GAP_G g h² (it may need force this
-# step, WheelRailSolver._contact_candidates): 10 g bounds the normal acceleration a step of a
-# railway vehicle reaches short of an impact (the unilateral solve then decides; a larger
-# value only costs extra solves while a wheel flies).
-CANDIDATE_GAP_G = 10.0
 # Bound of the unilateral solve (WheelRailSolver._active_set): solves per candidate row.
 LCP_MAX_SOLVES_PER_ROW = 3
 # An inactive candidate row whose w = J v⁺ + β g / h at the current solution exceeds this [m/s]
@@ -214,7 +218,6 @@ JUMP_CORRECTION_MAX_STIFFNESS = 2.0 * CREEP_THETA_GUARD
 _CREEP_THETA = {"trapezoidal": CREEP_THETA_MIN, "backward-euler": 1.0}
 
 _QUADRATIC = int(mujoco.mjtConstraintState.mjCNSTRSTATE_QUADRATIC)
-_SATISFIED = int(mujoco.mjtConstraintState.mjCNSTRSTATE_SATISFIED)
 # λ₂ and active₂ of a step without second contacts (read-only: shared by every such step)
 _NO_SECOND_F = np.zeros(0)
 _NO_SECOND_F.setflags(write=False)
@@ -260,59 +263,6 @@ def point_rows(jp: np.ndarray, jr: np.ndarray, r: np.ndarray, dirs: np.ndarray) 
     """
     rxd = _cross(r[:, None, :], dirs)
     return np.einsum("nkj,njv->nkv", dirs, jp) + np.einsum("nkj,njv->nkv", rxd, jr)
-
-
-def dense_constraint_jacobian(m: mujoco.MjModel, d: mujoco.MjData) -> np.ndarray:
-    """``efc_J`` as a dense (nefc, nv) array, whether MuJoCo stores it sparse or dense."""
-    nefc, nv = d.nefc, m.nv
-    if nefc == 0:
-        return np.zeros((0, nv))
-    if mujoco.mj_isSparse(m):
-        rownnz = np.asarray(d.efc_J_rownnz[:nefc])
-        rowadr = np.asarray(d.efc_J_rowadr[:nefc])
-        rows = np.repeat(np.arange(nefc), rownnz)
-        idx = np.concatenate([np.arange(a, a + k) for a, k in zip(rowadr, rownnz, strict=True)])
-        J = np.zeros((nefc, nv))
-        J[rows, np.asarray(d.efc_J_colind)[idx]] = np.asarray(d.efc_J)[idx]
-        return J
-    return np.asarray(d.efc_J[: nefc * nv]).reshape(nefc, nv).copy()
-
-
-def constrained_hessian(m: mujoco.MjModel, d: mujoco.MjData) -> np.ndarray:
-    """MuJoCo's constrained Hessian ``H = M + J_cᵀ diag(efc_D) J_c`` over its active rows.
-
-    Valid after the constraint stage (``efc_state``, ``efc_D`` of the current solve). Rows in a
-    cone state (elliptic friction cones of native contacts) are left out: their Hessian block is
-    not diagonal; pyramidal cones (MuJoCo's default) are exact.
-    """
-    M = np.zeros((m.nv, m.nv))
-    mujoco.mj_fullM(m, d, M)
-    nefc = d.nefc
-    if nefc:
-        active = np.asarray(d.efc_state[:nefc]) == _QUADRATIC
-        if active.any():
-            J = dense_constraint_jacobian(m, d)[active]
-            D = np.asarray(d.efc_D[:nefc])[active]
-            M += J.T @ (D[:, None] * J)
-    return M
-
-
-def velocity_map(m: mujoco.MjModel, d: mujoco.MjData, M: np.ndarray, h: float) -> np.ndarray | None:
-    """``K⁻¹ M`` of the integrator's velocity update ``v⁺ = v + h K⁻¹ M qacc``, or None for K = M.
-
-    Euler treats ``dof_damping`` implicitly (unless ``eulerdamp`` is disabled); implicitfast and
-    implicit also treat damping implicitly: the ``dof_damping`` part is included here (tendon and
-    actuator damping under the implicit integrators are not; use Euler for exactness).
-    """
-    damping = np.asarray(m.dof_damping)
-    if not damping.any():
-        return None
-    if m.opt.integrator == mujoco.mjtIntegrator.mjINT_EULER and (
-        m.opt.disableflags & mujoco.mjtDisableBit.mjDSBL_EULERDAMP
-    ):
-        return None
-    K = M + h * np.diag(damping)
-    return np.linalg.solve(K, M)
 
 
 # ----------------------------------------------------------------------------- the step state
@@ -531,6 +481,7 @@ class WheelRailSolver:
                                else _forces.second_normal_numpy)
         self._second_friction = (_forces.second_friction_compiled if fast
                                  else _forces.second_friction_numpy)
+        self._response = _response.response_compiled if fast else _response.response_numpy
 
     def set_creep_scheme(self, scheme: str) -> None:
         """Switch the creep rows' time discretisation: ``"trapezoidal"`` (default, second
@@ -1504,34 +1455,11 @@ class WheelRailSolver:
 
     def _a0_and_maps(self, m: mujoco.MjModel, d: mujoco.MjData, h: float,
                      injected_from: int | None = None):
-        """MuJoCo's acceleration without this layer's forces, H and the velocity map.
-
-        ``injected_from``: the contact mode's first injected contact; those MuJoCo's solve
-        leaves without force are marked satisfied before H is formed (MuJoCo's soft contact
-        counts a row at a positive distance as quadratic while it carries nothing: left in H it
-        would hold the creep solve at a point not touching; mj_step2 sets its own states)."""
-        mujoco.mj_fwdActuation(m, d)
-        mujoco.mj_fwdAcceleration(m, d)
-        # only equality rows: MuJoCo's solve is one exact Newton step on a quadratic; the sparse
-        # solve computes that a0 itself (solve_a0) and the step ends with mj_Euler
-        self._solve_a0 = bool(self._fast and self.sparse_solve and self.euler_shortcut
-                              and d.nefc == d.ne)
-        if self._solve_a0:
-            return np.array(d.qacc_smooth), self._Mbuf, self._velocity_map_used(m)
-        mujoco.mj_fwdConstraint(m, d)
-        if injected_from is not None:
-            for k in range(injected_from, d.ncon):  # a few contacts: C-struct access per item
-                adr = d.contact[k].efc_address
-                if adr >= 0 and d.efc_force[adr] <= 0.0:
-                    d.efc_state[adr] = _SATISFIED
-        a0 = np.array(d.qacc)
-        if self._fast:
-            # H is assembled inside the kernel from MuJoCo's sparse rows; P is a flag here
-            if not self.sparse_solve:  # the sparse solve reads MuJoCo's qLD and M
-                mujoco.mj_fullM(m, d, self._Mbuf)
-            return a0, self._Mbuf, self._velocity_map_used(m)
-        H = constrained_hessian(m, d)
-        P = velocity_map(m, d, _full_M(m, d), h)
+        """MuJoCo's acceleration without this layer's forces, H and the velocity map (stage 7,
+        :mod:`wheelrail_mj.layer.response`)."""
+        a0, H, P, self._solve_a0 = self._response(m, d, h, injected_from, self.sparse_solve,
+                                                  self.euler_shortcut, self._Mbuf,
+                                                  self._velocity_map_used)
         return a0, H, P
 
     def _flange(self, d: mujoco.MjData, pre: StepFrame
@@ -1835,7 +1763,7 @@ class WheelRailSolver:
             # keep the wheel's (tension) solution for this last step and end the run
             active = active | lifting
             d.efc_force[: d.nefc] = self._efc_force0
-            extra = None if sec is None else self._extra_rows(sec, active2)
+            extra = None if sec is None else _selection.extra_rows(sec, active2)
             lam, F, lam2_a = self._solve_system(pre, a0, H, P, h, active, pre.qvel,
                                                 extra=extra)
             if sec is not None:
@@ -1854,12 +1782,11 @@ class WheelRailSolver:
             w_check = w_check.copy()
             w_check[sec["wheel"][active2]] = sec["w"][active2]
         self._check_derail(d, gap, w_check)
-        self._apply(d, pre, lam, F)
+        Ff, FNf, wf = self._solved_forces(d, pre, lam, F, sec, lam2, ft2, Ff, FNf, wf)
         # λ of the carrying rows: the jump tracking's reference and the next Hertz load (one
         # array, neither writes into it)
         lam_on = np.where(active, lam, 0.0)
         self._track_jumps(d, pre, lam_on, sec)
-        Ff, FNf, wf = self._apply_second(d, sec, lam2, ft2, Ff, FNf, wf)
         if not self.frozen:
             self.normal_prev = lam_on
         return self._record(pre, lam, F, Ff, FNf, wf, lifting, gap)
@@ -1871,15 +1798,36 @@ class WheelRailSolver:
         the LCP of the normal rows (main and second contacts) with the creep rows.
 
         Returns ((Ff, FNf, wf), ft2, (a0, H, P), (λ, F, active, λ2, active2))."""
+        (Ff, FNf, wf), ft2 = self._explicit_forces(d, pre, sec)
+        a0, H, P = self._a0_and_maps(m, d, h)
+        beta = self.options.beta
+        candidate = _selection.contact_candidates(self.engaged, pre, np.asarray(pre.cp.gap),
+                                                  beta, h)
+        cand2 = None if sec is None else _selection.second_candidates(sec, pre.qvel, beta, h)
+        return (Ff, FNf, wf), ft2, (a0, H, P), self._active_set(d, pre, a0, H, P, h, candidate,
+                                                                 sec, cand2)
+
+    def _explicit_forces(self, d: mujoco.MjData, pre: StepFrame, sec: dict | None) -> tuple:
+        """Stage 6, the first of the two places where the layer's forces reach MuJoCo
+        (docs/architecture.md): the forces known before the solve, into ``xfrc_applied`` before
+        MuJoCo's acceleration pass: the flange force of §1.4.3 (on the compiled path its kernel
+        adds it), the second contacts' dry friction, the contact-jump kick. Returns the flange
+        records (force (n, 3), normal force (n,), w (n,)) and the friction forces (m, 3) or
+        None."""
         Ff, FNf, wf = self._flange(d, pre)
         self._apply_flange(d, Ff)
         ft2 = self._apply_second_friction(d, sec)
         self._apply_jump_kick(d)
-        a0, H, P = self._a0_and_maps(m, d, h)
-        candidate = self._contact_candidates(pre, np.asarray(pre.cp.gap), h)
-        cand2 = None if sec is None else self._second_candidates(sec, pre.qvel, h)
-        return (Ff, FNf, wf), ft2, (a0, H, P), self._active_set(d, pre, a0, H, P, h, candidate,
-                                                                 sec, cand2)
+        return (Ff, FNf, wf), ft2
+
+    def _solved_forces(self, d: mujoco.MjData, pre: StepFrame, lam: np.ndarray, F: np.ndarray,
+                       sec: dict | None, lam2: np.ndarray | None, ft2: np.ndarray | None,
+                       Ff: np.ndarray, FNf: np.ndarray, wf: np.ndarray) -> tuple:
+        """Stage 9, the second place forces reach MuJoCo: the solution's λ and F of the main
+        contacts, then λ₂ of the second contacts, into ``xfrc_applied``. Returns the flange
+        records with the second contacts added."""
+        self._apply(d, pre, lam, F)
+        return self._apply_second(d, sec, lam2, ft2, Ff, FNf, wf)
 
     def _apply_jump_kick(self, d: mujoco.MjData) -> None:
         """Add the impulse the kicks around last step's contact jumps missed
@@ -1962,38 +1910,6 @@ class WheelRailSolver:
                                       creep_jump)
         return kick
 
-    def _contact_candidates(self, pre: StepFrame, gap: np.ndarray, h: float) -> np.ndarray:
-        """Wheels whose main normal row may be active at the end of this step: the engaged
-        ones, and released ones that may need force this step. A row holds J v⁺ ≥ −β g / h
-        (g > 0: the approach it allows), so a released one can need force only if
-        β g + h J v ≤ :data:`CANDIDATE_GAP_G` g h² (any acceleration a step can reach)."""
-        candidate = self.engaged.copy()
-        if candidate.all():  # every wheel carried last step: no released row to screen
-            return candidate
-        released = np.flatnonzero(~self.engaged)
-        if released.size:
-            candidate[released] = self._may_carry(
-                gap[released] * pre.cos_a[released],
-                pre.Jn_rate[released] @ pre.qvel, h)
-        return candidate
-
-    def _may_carry(self, gap_n: np.ndarray, rate: np.ndarray, h: float) -> np.ndarray:
-        """The candidate rule of released rows: normal gaps [m] and their rates [m/s]."""
-        return self.options.beta * gap_n + h * rate <= CANDIDATE_GAP_G * 9.81 * h * h
-
-    def _second_candidates(self, sec: dict, qvel: np.ndarray, h: float) -> np.ndarray:
-        """Second contacts whose row may be active at the end of the step (the rule of
-        :meth:`_contact_candidates`)."""
-        return self._may_carry(sec["gap"], sec["J_rate"] @ qvel, h)
-
-    @staticmethod
-    def _extra_rows(sec: dict, active2: np.ndarray) -> tuple | None:
-        if not active2.any():
-            return None
-        J = sec["J"][active2]
-        Jr = J if sec["J_rate"] is sec["J"] else sec["J_rate"][active2]
-        return (J, Jr, sec["gap"][active2], sec["carrier"][active2])
-
     def _active_set(self, d: mujoco.MjData, pre: StepFrame, a0, H, P, h: float,
                     candidate: np.ndarray, sec: dict | None = None,
                     cand2: np.ndarray | None = None):
@@ -2009,7 +1925,8 @@ class WheelRailSolver:
         drops rows or adds one that must carry; the loop is bounded by
         :data:`LCP_MAX_SOLVES_PER_ROW` solves per row, after which the last solution with all
         λ ≥ 0 is kept. A released wheel approaching its rail is a candidate
-        (:meth:`_contact_candidates`): it lands at g = 0 in the step its gap would close.
+        (:func:`wheelrail_mj.layer.selection.contact_candidates`): it lands at g = 0 in the
+        step its gap would close.
 
         Returns (λ (n,), F (n, 3), active (n,) bool, λ₂ (m,), active₂ (m,) bool) (m: the
         paired wheels of ``sec``); ``self._lift_lambda`` keeps each dropped main row's λ [N].
@@ -2041,7 +1958,7 @@ class WheelRailSolver:
             # step. The loop below would solve this set once, find nothing pending and keep
             # that solution: the same solve and test, without its bookkeeping (the loop runs
             # from here where a row pulls)
-            extra = self._extra_rows(sec, act[n:])
+            extra = _selection.extra_rows(sec, act[n:])
             lam, F, lx = self._solve_system(pre, a0, H, P, h, act[:n], pre.qvel,
                                             extra=extra)
             if not ((act[:n] & (lam < 0)).any() or (lx < 0).any()):
@@ -2052,7 +1969,7 @@ class WheelRailSolver:
         tested = np.zeros(n + m2, dtype=bool)
         best = None
         for _ in range(LCP_MAX_SOLVES_PER_ROW * (n + m2) + 2):
-            extra = None if m2 == 0 else self._extra_rows(sec, act[n:])
+            extra = None if m2 == 0 else _selection.extra_rows(sec, act[n:])
             lam, F, lx = self._solve_system(pre, a0, H, P, h, act[:n], pre.qvel,
                                             extra=extra)
             lam_all = np.zeros(n + m2)
@@ -2081,7 +1998,7 @@ class WheelRailSolver:
             i = pending[0]
             trial = act.copy()
             trial[i] = True
-            extra = None if m2 == 0 else self._extra_rows(sec, trial[n:])
+            extra = None if m2 == 0 else _selection.extra_rows(sec, trial[n:])
             d.efc_force[: d.nefc] = f0
             lam_t, F_t, lx_t = self._solve_system(pre, a0, H, P, h, trial[:n], pre.qvel,
                                                   extra=extra)
@@ -2282,7 +2199,7 @@ class WheelRailSolver:
         # the second contacts of two-point pairs are injected too (MuJoCo decides whether they
         # carry); only those the candidate rule lets in (the equality mode's rows)
         inj2 = (np.zeros(0, dtype=bool) if sec is None
-                else self._second_candidates(sec, pre.qvel, h))
+                else _selection.second_candidates(sec, pre.qvel, self.options.beta, h))
         # The creep forces are implicit: they need the end-of-step velocity, which depends on
         # which contacts carry and how much. MuJoCo's own solve can only say that after the
         # creep forces are known (its pre-creep solve leaves a flange that only the lateral
@@ -2457,14 +2374,6 @@ class _Ellipse:
     b: np.ndarray
 
 
-def velocity_map_used(m: mujoco.MjModel) -> bool:
-    """Whether :func:`velocity_map` is not None for this model (implicit dof damping)."""
-    if not np.asarray(m.dof_damping).any():
-        return False
-    return not (m.opt.integrator == mujoco.mjtIntegrator.mjINT_EULER and (
-        m.opt.disableflags & mujoco.mjtDisableBit.mjDSBL_EULERDAMP))
-
-
 _NO_GAP = np.zeros(0)  # no extra rows (solve_inputs_kernel)
 
 
@@ -2499,12 +2408,6 @@ def _stack_vq(vQ: np.ndarray, Tw: np.ndarray) -> np.ndarray:
 def _omega_vec(omega3: np.ndarray, Tw: np.ndarray) -> np.ndarray:
     """Angular velocity's T3 part as a vector (all the spin creepage 1.29 needs)."""
     return omega3[:, None] * Tw[:, 2]
-
-
-def _full_M(m: mujoco.MjModel, d: mujoco.MjData) -> np.ndarray:
-    M = np.zeros((m.nv, m.nv))
-    mujoco.mj_fullM(m, d, M)
-    return M
 
 
 def _combined_shear(E_w, nu_w, E_r, nu_r) -> np.ndarray:
