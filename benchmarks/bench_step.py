@@ -141,10 +141,11 @@ def breakdown() -> None:
         T.wrap(track_mod.Alignment, "frames_into", "local track frames")
         T.wrap(track_mod.Alignment, "roll_into", "local track frames")
         T.wrap(s, "_contact_at_packed", "geometry (contact search)")
-        if s._plan is not None:
-            T.wrap(s, "_plan", "mechanics (creep, Hertz, flange)")
-        if getattr(s, "_creep_fused", None) is not None:  # the creep terms as one call
-            T.wrap(s._creep_fused, "creep_fused_kernel", "mechanics (creep, Hertz, flange)")
+        if s._creep_model.plan is not None:
+            T.wrap(s._creep_model, "plan", "mechanics (creep, Hertz, flange)")
+        if s._creep_model.fused is not None:  # the creep terms as one call
+            T.wrap(s._creep_model.fused, "creep_fused_kernel",
+                   "mechanics (creep, Hertz, flange)")
         T.wrap(solver_jit, "flange_kernel", "mechanics (creep, Hertz, flange)")
         T.wrap(s, "_point_rows_fast", "rows / Jacobians")
         T.wrap(solver_jit, "prepare_rows_kernel", "rows / Jacobians")
@@ -201,14 +202,18 @@ MUJOCO_CALLS = ("mj_step1", "mj_step2", "mj_fwdVelocity", "mj_sensorVel", "mj_en
 
 def _kernel_entry_points() -> list[tuple[object, str, str]]:
     """(module, name, group) of every compiled (numba) entry point the fast path calls."""
-    from wheelrail_mj import _creep_fused, _solver_sparse
+    from wheelrail_mj import _solver_sparse
     from wheelrail_mj.kernels import geometry_kernel, mechanics_kernel
+    from wheelrail_mj.layer import creep, creep_fused, events, forces
 
     groups = [(geometry_kernel, "contact search (12 wheels, warm-started)"),
               (track_mod, "local track frames (solver, drive)"),
               (mechanics_kernel, "creep, Hertz (fused kernel)"),
-              (_creep_fused, "creep, Hertz (fused kernel)"),
+              (creep_fused, "creep, Hertz (fused kernel)"),
+              (creep, "rows, flange, forces, two-point, inputs"),
               (solver_jit, "rows, flange, forces, two-point, inputs"),
+              (forces, "rows, flange, forces, two-point, inputs"),
+              (events, "rows, flange, forces, two-point, inputs"),
               (_solver_sparse, "sparse Woodbury solve (+ a0, H⁻¹ f)")]
     out = []
     for mod, group in groups:

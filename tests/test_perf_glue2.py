@@ -99,7 +99,7 @@ def test_second_records_kernel_matches_numpy(with_friction: bool) -> None:
 
 
 def test_creep_fused_matches_separate_calls() -> None:
-    # _creep_fused.creep_fused_kernel calls the same two kernels as the separate path
+    # layer.creep_fused.creep_fused_kernel calls the same two kernels as the separate path
     # (mechanics_kernel, creep_outputs_kernel) on the same inputs, the load max(λ, N_min)
     # formed by the same comparison: the outputs are the very same numbers
     from pathlib import Path
@@ -109,25 +109,26 @@ def test_creep_fused_matches_separate_calls() -> None:
     models = Path(__file__).resolve().parents[1] / "models"
     sim = Simulation(models / "tramway2000" / "scene.xml", dt=1e-3, on_lift="release")
     s = sim.solver
-    assert s._creep_fused is not None
-    fused = s._creep_fused
-    inner = s._creep_terms_fused
+    cm = s._creep_model
+    assert cm.fused is not None
+    fused = cm.fused
+    inner = s._creep_stage
     seen = [0]
 
-    def both(out, vQ, omega3, vG, world=None):
-        a = inner(out, vQ, omega3, vG, world)  # the step goes on with these terms
-        got = {k: getattr(a, k) for k in ("kalker", "xi", "speed", "C", "eps", "semi_axes")}
-        s._creep_fused = None
+    def both(cm_, out, normal_prev):
+        inner(cm_, out, normal_prev)  # the step goes on with these terms
+        got = {k: getattr(out, k) for k in ("kalker", "xi", "speed", "C", "eps", "semi_axes")}
+        b = dataclasses.replace(out)
+        cm_.fused = None
         try:
-            b = inner(dataclasses.replace(out), vQ, omega3, vG, world)
+            inner(cm_, b, normal_prev)
         finally:
-            s._creep_fused = fused
+            cm_.fused = fused
         for k, v in got.items():
             np.testing.assert_array_equal(v, getattr(b, k))
-        seen[0] += world is not None
-        return a
+        seen[0] += out.creep_world is not None
 
-    s._creep_terms_fused = both
+    s._creep_stage = both
     for _ in range(20):
         sim.step()
     assert seen[0] >= 19  # the packed path (world given) from the second step on

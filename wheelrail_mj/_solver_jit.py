@@ -30,15 +30,6 @@ import numpy as np
 from .jit import AVAILABLE  # noqa: F401 - re-exported: solver checks _jit.AVAILABLE
 from .jit import jit as _jit
 from .kernels.layout import (
-    M_A,
-    M_B,
-    M_EPS,
-    M_K11,
-    M_K22,
-    M_K23,
-    M_K33,
-    M_SPEED,
-    M_XI_X,
     O_CURV,
     O_GAP,
     O_P,
@@ -434,41 +425,6 @@ def flange_kernel(fp, R, origin, has, wf, xipos, cvel, subtree_com, body_rootid,
         xfrc[b, 4] += rz * fx - rx * fz
         xfrc[b, 5] += rx * fy - ry * fx
     return True
-
-
-@_jit
-def creep_inputs_kernel(vQ, omega3, Tw, v_mat, omega):
-    """Inputs of the fused mechanics kernel from the rows' velocities ``vQ`` (n, 2) = (T1·v_Q,
-    T2·v_Q) and ``omega3`` (n,) = T3·ω: the material velocity without its normal part,
-    ``vQ0 T1 + vQ1 T2``, and the spin part of ω, ``omega3 T3`` (n, 3) world (creepages
-    1.27–1.29; solver._stack_vq, _omega_vec)."""
-    for i in range(vQ.shape[0]):
-        for c in range(3):
-            v_mat[i, c] = vQ[i, 0] * Tw[i, 0, c] + vQ[i, 1] * Tw[i, 1, c]
-            omega[i, c] = omega3[i] * Tw[i, 2, c]
-
-
-@_jit
-def creep_outputs_kernel(mo, C, kal, xi, speed, eps, a, b):
-    """The creep terms the solve and the record read from the mechanics kernel's rows ``mo``
-    (columns M_* of wheelrail_mj.kernels.layout): the (n, 3, 3) creep-coefficient blocks C of
-    (1.30) and copies of the rest."""
-    for i in range(mo.shape[0]):
-        for r in range(3):
-            xi[i, r] = mo[i, M_XI_X + r]
-            for c in range(3):
-                C[i, r, c] = 0.0
-        for k in range(4):
-            kal[i, k] = mo[i, M_K11 + k]
-        speed[i] = mo[i, M_SPEED]
-        a[i] = mo[i, M_A]
-        b[i] = mo[i, M_B]
-        eps[i] = mo[i, M_EPS]
-        C[i, 0, 0] = mo[i, M_K11]
-        C[i, 1, 1] = mo[i, M_K22]
-        C[i, 1, 2] = mo[i, M_K23]
-        C[i, 2, 1] = -mo[i, M_K23]
-        C[i, 2, 2] = mo[i, M_K33]
 
 
 def row_chains(row_body, body_dofadr, body_dofnum, body_parentid, dof_parentid):

@@ -148,6 +148,7 @@ from wheelrail_mj import contact_jump as _cj
 from wheelrail_mj import geometry as _geometry_mod
 from wheelrail_mj import second_contact as _sc
 from wheelrail_mj.kernels.layout import O_ANGLE, O_NCAND, O_VALID
+from wheelrail_mj.layer import creep as _creep
 from wheelrail_mj.layer import events as _events
 from wheelrail_mj.layer import forces as _forces
 from wheelrail_mj.layer import response as _response
@@ -197,8 +198,6 @@ FLANGE_ZONE_FRACTION = 0.5
 # v_{n−3/2} (1.5: linear extrapolation by half a step; 1.0 would be the start velocity, first
 # order: 60 m/s, SHE law, 1 ms vs 0.1 ms amplitude 3.0 % apart with it, see module docstring).
 SECANT_EXTRAPOLATION = 1.5
-# Default normal force seed for the first step's Hertz ellipse when no λ is known yet (N).
-_MIN_NORMAL_FOR_HERTZ = 1.0
 
 # θ of the creep rows F = −E J_t (θ v⁺ + (1 − θ) v) (module docstring, "Creep in time"): 1/2 is
 # the mid-step velocity of the leapfrog view (second order); creep_theta raises it to
@@ -432,12 +431,12 @@ class WheelRailSolver:
         self._nu_c = float(0.5 * (np.mean(v.nu) + v.track.rail_nu))
         self._fast = bool(self.options.fast and _jit.AVAILABLE)
         if self._fast:
-            from wheelrail_mj import _creep_fused
             from wheelrail_mj.kernels import announce_compile
+            from wheelrail_mj.layer import creep_fused
 
             # measured on a fresh clone: ~20 s in the first step, a few more where two-point
             # contact first occurs
-            announce_compile([_jit.__file__, _sp.__file__, _creep_fused.__file__],
+            announce_compile([_jit.__file__, _sp.__file__, creep_fused.__file__],
                              "solver kernels", 25)
         self._setup_fast(m)
         self._plan = self._mechanics_plan()
@@ -456,6 +455,12 @@ class WheelRailSolver:
         self.flange_w_fixed = np.asarray(
             [_flange_w(wh, sg) for wh, sg in zip(v.wheels, v.side_sign, strict=True)], dtype=float
         )
+        self._creep_model = _creep.CreepModel(
+            n=self.n, vehicle=v, options=self.options, mechanics=self.mechanics, E=self._E,
+            nu=self._nu, G=self._G, nu_c=self._nu_c, plan=self._plan,
+            fused=self.__dict__.get("_creep_fused"),
+            plan_consts=self.__dict__.get("_plan_consts"),
+            plan_mu=self.__dict__.get("_plan_mu"), mech_out=self.__dict__.get("_mech_out"))
         self._event_model = _events.event_model(v.names, v.side_sign, self.flange_tip_w)
         self._force_model = _forces.ForceModel(self.carrier_body, self.wheel_body)
         self._bind_stages()
@@ -482,6 +487,9 @@ class WheelRailSolver:
         self._second_friction = (_forces.second_friction_compiled if fast
                                  else _forces.second_friction_numpy)
         self._response = _response.response_compiled if fast else _response.response_numpy
+        self._creep_stage = (_creep.creep_terms_compiled
+                             if fast and self._creep_model.plan is not None
+                             else _creep.creep_terms_numpy)
 
     def set_creep_scheme(self, scheme: str) -> None:
         """Switch the creep rows' time discretisation: ``"trapezoidal"`` (default, second
@@ -517,14 +525,6 @@ class WheelRailSolver:
         # h/τ of each wheel's stiffest creep mode in the last solve (creep_theta's Gershgorin
         # bound x; the jump correction's validity)
         self._creep_stiffness = np.zeros(n)
-
-    def _hertz_load(self) -> np.ndarray:
-        """Normal force (n,) [N] for this step's Hertz ellipse: the previous step's λ (seed
-        §1.3.2; module docstring: the extrapolation 2 λ_{n−1} − λ_{n−2} was measured worse)."""
-        N = self.normal_prev
-        if np.isfinite(N).all():  # every step but the first: no static guess to build
-            return N
-        return np.where(np.isfinite(N), N, self._static_guess())
 
     def _mid_velocity(self, qvel: np.ndarray) -> np.ndarray:
         """``v_n ≈ 1.5 v_{n−1/2} − 0.5 v_{n−3/2}``: the velocity at the step's position time,
@@ -1170,9 +1170,9 @@ class WheelRailSolver:
         self._plan_mu = np.ascontiguousarray(np.atleast_1d(np.asarray(self.vehicle.mu,
                                                                       dtype=float)))
         try:  # the creep terms as one compiled call (needs what the plan needs: numba)
-            from wheelrail_mj import _creep_fused
+            from wheelrail_mj.layer import creep_fused
 
-            self._creep_fused = _creep_fused  # the module: its kernel looked up per call
+            self._creep_fused = creep_fused  # the module: its kernel looked up per call
             self._plan_consts = (plan.krr, plan.par, plan.htab, plan.ktab, plan.grid)
         except ImportError:  # pragma: no cover - the plan's separate calls
             self._creep_fused = None
@@ -1224,7 +1224,9 @@ class WheelRailSolver:
         out.Jn, out.Jn_rate, out.cos_a, out.Jc, out.qvel, out.Jc_qvel = (
             Jn, Jn_rate, cos_a, Jc, qvel, None)
         out.rc, out.rw, out.jpc, out.jrc, out.jpw, out.jrw = rc, rw, jpc, jrc, jpw, jrw
-        return self._creep_terms(out, vQ, omega3, vG)
+        out.vQ_mid, out.omega3_mid, out.vG_mid, out.creep_world = vQ, omega3, vG, None
+        self._creep_stage(self._creep_model, out, self.normal_prev)
+        return out
 
     def _prepare_fast(self, m, d, cp, R, origin, x_loc, RG_loc):
         """:meth:`_prepare` with all rows from one compiled call (:mod:`_solver_jit`)."""
@@ -1279,8 +1281,10 @@ class WheelRailSolver:
             Jn, Jn_rate, cos_a, Jc, qvel, vel[n: 4 * n])
         out.rc = out.rw = out.jpc = out.jrc = out.jpw = out.jrw = None
         vc = vel_mid[n: 4 * n].reshape(n, 3)
-        return self._creep_terms(out, vc[:, :2], vc[:, 2], vel_mid[4 * n:],
-                                 world=(v_mat, omega, curv))
+        out.vQ_mid, out.omega3_mid, out.vG_mid = vc[:, :2], vc[:, 2], vel_mid[4 * n:]
+        out.creep_world = (v_mat, omega, curv)
+        self._creep_stage(self._creep_model, out, self.normal_prev)
+        return out
 
     def _prepare_fast_numpy(self, m, d, cp, R, origin, x_loc, RG_loc):
         """:meth:`_prepare_fast` where the packed geometry path does not apply (a custom
@@ -1328,92 +1332,9 @@ class WheelRailSolver:
             Jn, Jn_rate, cos_a, Jc, qvel, vel[n: 4 * n])
         out.rc, out.rw = Qw - xipos[self.carrier_body], Qw - xipos[self.wheel_body]
         out.jpc = out.jrc = out.jpw = out.jrw = None
-        return self._creep_terms(out, vc[:, :2], vc[:, 2], vel_mid[4 * n:])
-
-    def _creep_terms(self, out: StepFrame, vQ: np.ndarray, omega3: np.ndarray, vG: np.ndarray,
-                     world: tuple | None = None):
-        """Explicit creepages (1.27–1.29), the Hertz ellipse of the previous λ and the creep
-        coefficients (1.30) with the secant saturation; added to the step's dict ``out``."""
-        v = self.vehicle
-        cp, Tw = out.cp, out.Tw
-        if self._fast and self._plan is not None:
-            return self._creep_terms_fused(out, vQ, omega3, vG, world)
-        cr = self.mechanics.creepages(_stack_vq(vQ, Tw), _omega_vec(omega3, Tw), Tw, vG)
-        xi = np.stack([cr.xi_x, cr.xi_y, cr.xi_sp], axis=1)
-        speed = np.asarray(cr.speed)
-        # Hertz ellipse with the previous step's normal force (seed §1.3.2)
-        N_prev = self._hertz_load()
-        N_h = np.maximum(N_prev, _MIN_NORMAL_FOR_HERTZ)
-        hz = self.mechanics.hertz_contact(
-            N_h, cp.curvature_wheel_rolling, cp.curvature_wheel_lateral,
-            cp.curvature_rail_lateral, E_wheel=self._E, nu_wheel=self._nu,
-            E_rail=v.track.rail_E, nu_rail=v.track.rail_nu,
-        )
-        G_shear = self._G
-        nu_c = self._nu_c
-        cf = self.mechanics.creep_forces(
-            xi[:, 0], xi[:, 1], xi[:, 2], N_h, hz.a, hz.b, G=G_shear, nu=nu_c,
-            mu=v.mu, law=self.options.creep_law,
-        )
-        C = np.zeros((self.n, 3, 3))
-        C[:, 0, 0] = cf.k11
-        C[:, 1, 1] = cf.k22
-        C[:, 1, 2] = cf.k23
-        C[:, 2, 1] = -cf.k23
-        C[:, 2, 2] = cf.k33
-        eps = np.asarray(cf.saturation, dtype=float)
-        kal = np.stack([cf.k11, cf.k22, cf.k23, cf.k33], axis=1)
-        _frame_creep(out, kal, xi, speed, C, eps, hz, None)
-        return out
-
-    def _creep_terms_fused(self, out: StepFrame, vQ: np.ndarray, omega3: np.ndarray,
-                           vG: np.ndarray, world: tuple | None = None) -> StepFrame:
-        """:meth:`_creep_terms` as one call of the fused mechanics kernel
-        (:func:`wheelrail_mj.kernels.mechanics.mechanics_plan`: creepages 1.27–1.29, Hertz and
-        the creep law's coefficients and saturation, same equations)."""
-        cp, Tw = out.cp, out.Tw
-        n = self.n
-        fused = self.__dict__.get("_creep_fused")
-        if world is not None and fused is not None:
-            # one compiled call (_creep_fused); the separate calls below where it declines
-            v_mat, omega, curv = world
-            krr, par, htab, ktab, grid = self._plan_consts
-            C = np.empty((n, 3, 3))
-            kal = np.empty((n, 4))
-            xi = np.empty((n, 3))
-            speed = np.empty(n)
-            eps = np.empty(n)
-            semi = np.empty((n, 2))
-            code = fused.creep_fused_kernel(
-                v_mat, omega, Tw, vG, self.normal_prev, _MIN_NORMAL_FOR_HERTZ, curv[0], curv[1],
-                curv[2], krr, self._plan_mu, par, htab, ktab, grid, self._mech_out, C, kal, xi,
-                speed, eps, semi[:, 0], semi[:, 1])
-            if code == 0:
-                _frame_creep(out, kal, xi, speed, C, eps, _Ellipse(semi[:, 0], semi[:, 1]),
-                             semi)
-                return out
-        N_prev = self._hertz_load()
-        N_h = np.maximum(N_prev, _MIN_NORMAL_FOR_HERTZ)
-        if world is None:
-            v_mat = np.empty((n, 3))
-            omega = np.empty((n, 3))
-            _jit.creep_inputs_kernel(vQ, omega3, Tw, v_mat, omega)
-            kwr = np.ascontiguousarray(cp.curvature_wheel_rolling, dtype=float)
-            kwl = np.ascontiguousarray(cp.curvature_wheel_lateral, dtype=float)
-            krl = np.ascontiguousarray(cp.curvature_rail_lateral, dtype=float)
-        else:  # (v_Q without its normal part, ω's T3 part) (n, 3) world and the curvatures
-            v_mat, omega, curv = world
-            kwr, kwl, krl = curv
-        mo = self._plan(v_mat, omega, Tw, np.ascontiguousarray(vG, dtype=float), N_h, kwr, kwl,
-                        krl, self._plan_mu, self._mech_out)
-        C = np.empty((n, 3, 3))
-        kal = np.empty((n, 4))
-        xi = np.empty((n, 3))
-        speed = np.empty(n)
-        eps = np.empty(n)
-        semi = np.empty((n, 2))  # Hertz a, b: the record's semi_axes, the ellipse's views
-        _jit.creep_outputs_kernel(mo, C, kal, xi, speed, eps, semi[:, 0], semi[:, 1])
-        _frame_creep(out, kal, xi, speed, C, eps, _Ellipse(semi[:, 0], semi[:, 1]), semi)
+        out.vQ_mid, out.omega3_mid, out.vG_mid = vc[:, :2], vc[:, 2], vel_mid[4 * n:]
+        out.creep_world = None
+        self._creep_stage(self._creep_model, out, self.normal_prev)
         return out
 
     def _frame_rate_rows(self, m, d, cp, jpc, jrc, xipos, cos_a) -> np.ndarray:
@@ -1446,12 +1367,6 @@ class WheelRailSolver:
         if c is None or c[0] != key:
             c = self._vmap_cache = (key, velocity_map_used(m))
         return c[1]
-
-    def _static_guess(self) -> np.ndarray:
-        """Weight per wheel (N): total mass × g / n, the Hertz seed of the very first step."""
-        m = self.vehicle.model
-        g = float(np.linalg.norm(m.opt.gravity))
-        return np.full(self.n, float(np.sum(m.body_mass)) * g / max(self.n, 1))
 
     def _a0_and_maps(self, m: mujoco.MjModel, d: mujoco.MjData, h: float,
                      injected_from: int | None = None):
@@ -2366,13 +2281,6 @@ def creep_theta_of(x: np.ndarray, theta_min: float) -> np.ndarray:
     return np.repeat(np.minimum(th, 1.0), 3)
 
 
-@dataclass(frozen=True)
-class _Ellipse:
-    """Hertz semi-axes a, b (n,) [m] of the fused mechanics path (what the step records)."""
-
-    a: np.ndarray
-    b: np.ndarray
-
 
 _NO_GAP = np.zeros(0)  # no extra rows (solve_inputs_kernel)
 
@@ -2385,12 +2293,6 @@ def _frame_geometry(f: StepFrame, cp: Any, R: np.ndarray, origin: np.ndarray,
     f.Qw, f.Pw, f.Tw, f.nw = Qw, Pw, Tw, nw
 
 
-def _frame_creep(f: StepFrame, kal: np.ndarray, xi: np.ndarray, speed: np.ndarray,
-                 C: np.ndarray, eps: np.ndarray, hz: Any, semi: np.ndarray | None) -> None:
-    """The step frame's creep-term fields (1.27–1.30)."""
-    f.kalker, f.xi, f.speed, f.C, f.eps, f.hz, f.semi_axes = kal, xi, speed, C, eps, hz, semi
-
-
 def _extrapolated_hint(s: np.ndarray, s_prev: np.ndarray | None) -> np.ndarray:
     """Warm start of the local-frame Newton: ``2 s − s_prev`` (the points move ~V h per step;
     the linear extrapolation leaves ~a h², one Newton evaluation fewer than starting at s, the
@@ -2398,16 +2300,6 @@ def _extrapolated_hint(s: np.ndarray, s_prev: np.ndarray | None) -> np.ndarray:
     if s_prev is None or s_prev.shape != s.shape:
         return np.array(s, dtype=float)
     return 2.0 * s - s_prev
-
-
-def _stack_vq(vQ: np.ndarray, Tw: np.ndarray) -> np.ndarray:
-    """World velocity of the material point from its T1, T2 components (normal part dropped)."""
-    return vQ[:, 0:1] * Tw[:, 0] + vQ[:, 1:2] * Tw[:, 1]
-
-
-def _omega_vec(omega3: np.ndarray, Tw: np.ndarray) -> np.ndarray:
-    """Angular velocity's T3 part as a vector (all the spin creepage 1.29 needs)."""
-    return omega3[:, None] * Tw[:, 2]
 
 
 def _combined_shear(E_w, nu_w, E_r, nu_r) -> np.ndarray:

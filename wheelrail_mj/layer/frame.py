@@ -56,6 +56,11 @@ class StepFrame:
 
     Creep terms (1.27–1.30, §1.3)
     -----------------------------
+    vQ_mid : (n, 2) [m/s] T1·v, T2·v of the material point at the mid-step velocity
+    omega3_mid : (n,) [rad/s] T3·ω of the wheel at the mid-step velocity
+    vG_mid : (n,) [m/s] forward speed of the wheel centre along R1 at the mid-step velocity
+    creep_world : the packed path's mechanics inputs (v_mat (n, 3), ω T3 (n, 3) world, the
+        curvatures (3, n)) or None
     xi : (n, 3) creepages ξx, ξy [-], ξsp [1/m] at the mid-step velocity
     speed : (n,) [m/s] rolling speed V of (1.27)
     C : (n, 3, 3) creep-coefficient blocks of (1.30) (G a b c_ij, [N], [N m], [N m²])
@@ -86,6 +91,10 @@ class StepFrame:
     jrc: np.ndarray | None = None
     jpw: np.ndarray | None = None
     jrw: np.ndarray | None = None
+    vQ_mid: np.ndarray | None = None
+    omega3_mid: np.ndarray | None = None
+    vG_mid: np.ndarray | None = None
+    creep_world: tuple | None = None
     xi: np.ndarray | None = None
     speed: np.ndarray | None = None
     C: np.ndarray | None = None

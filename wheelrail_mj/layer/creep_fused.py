@@ -12,19 +12,20 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-from . import _solver_jit
-from .kernels import mechanics_kernel as mk
+from wheelrail_mj.kernels import mechanics_kernel as mk
+from wheelrail_mj.layer.creep import creep_outputs_kernel
 
 
 @njit(cache=True, nogil=True)
 def creep_fused_kernel(v, om, T, vf, N_prev, min_N, kwr, kwl, krl, krr, mu, par, htab, ktab,
                        grid, mo, C, kal, xi, speed, eps, a, b):
-    """``solver._creep_terms_fused`` in one call.
+    """:func:`wheelrail_mj.layer.creep.creep_terms_compiled` in one call.
 
     N_h = max(N_prev, min_N) (n,) [N] (the Hertz load, seed §1.3.2), then
     :func:`mechanics_kernel.mechanics_kernel` (creepages 1.27–1.29, Hertz, Kalker 1.30, the
-    saturation law) into ``mo`` (n, N_MECH) and :func:`_solver_jit.creep_outputs_kernel` into
-    C (n, 3, 3), kal (n, 4), xi (n, 3), speed, eps, a, b (n,).
+    saturation law) into ``mo`` (n, N_MECH) and
+    :func:`wheelrail_mj.layer.creep.creep_outputs_kernel` into C (n, 3, 3), kal (n, 4),
+    xi (n, 3), speed, eps, a, b (n,).
 
     Returns
     -------
@@ -42,5 +43,5 @@ def creep_fused_kernel(v, om, T, vf, N_prev, min_N, kwr, kwl, krl, krr, mu, par,
                               mo)
     if err != mk.ERR_NONE:
         return err
-    _solver_jit.creep_outputs_kernel(mo, C, kal, xi, speed, eps, a, b)
+    creep_outputs_kernel(mo, C, kal, xi, speed, eps, a, b)
     return 0
