@@ -144,13 +144,13 @@ import numpy as np
 
 from wheelrail_mj import _solver_jit as _jit
 from wheelrail_mj import _solver_sparse as _sp
-from wheelrail_mj import contact_jump as _cj
 from wheelrail_mj import geometry as _geometry_mod
 from wheelrail_mj import second_contact as _sc
 from wheelrail_mj.kernels.layout import O_ANGLE, O_NCAND, O_VALID
 from wheelrail_mj.layer import creep as _creep
 from wheelrail_mj.layer import events as _events
 from wheelrail_mj.layer import forces as _forces
+from wheelrail_mj.layer import jump as _jump
 from wheelrail_mj.layer import response as _response
 from wheelrail_mj.layer import selection as _selection
 from wheelrail_mj.layer.events import LIFT_DERAIL_GAP, LiftEvent  # noqa: F401 - public here
@@ -520,8 +520,8 @@ class WheelRailSolver:
         # linearisation (analysis/stability.py): keep λ_prev (Hertz) and the engaged set fixed
         self.frozen = False
         self._qvel_prev: np.ndarray | None = None
-        self._jump_state: dict | None = None  # contact_jump: what the last step kept
-        self._jump_kick: np.ndarray | None = None
+        self._jumps = _jump.JumpTracker(n, self.wheel_body, JUMP_CORRECTION_MAX_STIFFNESS,
+                                        CREEP_THETA_MIN)  # stage 10: what the last step kept
         # h/τ of each wheel's stiffest creep mode in the last solve (creep_theta's Gershgorin
         # bound x; the jump correction's validity)
         self._creep_stiffness = np.zeros(n)
@@ -1746,84 +1746,16 @@ class WheelRailSolver:
 
     def _apply_jump_kick(self, d: mujoco.MjData) -> None:
         """Add the impulse the kicks around last step's contact jumps missed
-        (:mod:`wheelrail_mj.contact_jump`) as this step's force on those wheels."""
-        kick = self._jump_kick
-        self._jump_kick = None
-        if kick is None or self.frozen or not self.options.jump_correction:
-            return
-        np.add.at(d.xfrc_applied, self.wheel_body, kick)
+        (:mod:`wheelrail_mj.layer.jump`) as this step's force on those wheels."""
+        self._jumps.apply_kick(d, not self.frozen and self.options.jump_correction)
 
     def _track_jumps(self, d: mujoco.MjData, pre: StepFrame, lam: np.ndarray,
                      sec: dict | None) -> None:
         """Find the wheels whose single contact point jumped since the last step, and the
-        kick correction of the next step (:func:`wheelrail_mj.contact_jump.kick_correction`).
-
-        Every step keeps what a jump in the next one needs: the points' w and the minima (in
-        buffers), the creep rows (a buffer: a view of the reused row buffer on the fast path),
-        and references to this step's own arrays (λ, frames, points, creep gains)."""
+        kick correction of the next step (stage 10, :mod:`wheelrail_mj.layer.jump`)."""
         if self.frozen or not self.options.jump_correction:
             return
-        cp = pre.cp
-        Jc = pre.Jc
-        st = self._jump_state
-        if (st is None or st["Jc"].shape != Jc.shape
-                or st["cw"].shape != np.shape(cp.candidate_w)):
-            st = self._jump_state = dict(
-                w=np.empty(self.n), cw=np.empty(np.shape(cp.candidate_w)),
-                cg=np.empty(np.shape(cp.candidate_gap)), x=np.empty(self.n),
-                Jc=np.empty(Jc.shape), ref=None)
-        wheel_com = np.asarray(d.xipos)[self.wheel_body]
-        ref = st["ref"]
-        if ref is not None:
-            moved = np.abs(cp.w - st["w"]) > _cj.JUMP_MIN_DW
-            if moved.any():
-                self._jump_kick = self._jump_kick_of(pre, lam, sec, st, wheel_com)
-        np.copyto(st["w"], cp.w)
-        np.copyto(st["cw"], cp.candidate_w)
-        np.copyto(st["cg"], cp.candidate_gap)
-        np.copyto(st["x"], self._creep_stiffness)
-        np.copyto(st["Jc"], Jc)
-        st["ref"] = (lam, pre.nw, pre.Qw, wheel_com, pre.Tw, pre.C, pre.eps,
-                     pre.speed, None if sec is None else sec["wheel"])
-
-    def _jump_kick_of(self, pre: StepFrame, lam: np.ndarray, sec: dict | None, st: dict,
-                      wheel_com: np.ndarray) -> np.ndarray | None:
-        """The kick correction of this step's jumps against the last step's state ``st``."""
-        cp = pre.cp
-        lam0, nw0, Qw0, com0, Tw0, C0, eps0, speed0, sec0 = st["ref"]
-        held = np.zeros(self.n, dtype=bool)
-        for wheels in (sec0, None if sec is None else sec["wheel"]):
-            if wheels is not None:
-                held[wheels] = True
-        phi = _cj.jump_phase(st["w"], st["cw"], st["cg"], cp.w, cp.candidate_w,
-                             cp.candidate_gap, held=held)
-        # only where the creep rows are trapezoidal on both sides (JUMP_CORRECTION_MAX_STIFFNESS)
-        stiff = np.maximum(self._creep_stiffness, st["x"])
-        ok = np.isfinite(phi) & (lam > 0) & (stiff <= JUMP_CORRECTION_MAX_STIFFNESS)
-        j = np.flatnonzero(ok) if self.options.implicit_creep else np.zeros(0, dtype=int)
-        if j.size == 0:
-            return None
-        zero = np.zeros(j.size)
-        nothing = np.zeros((j.size, 3))
-        normal_jump = (
-            _cj.contact_wrenches(lam[j], nothing, pre.nw[j], pre.Tw[j], pre.Qw[j],
-                                 wheel_com[j])[0]
-            - _cj.contact_wrenches(lam0[j], nothing, nw0[j], Tw0[j], Qw0[j], com0[j])[0])
-        # the creep rows' forcing jump at one velocity v: the creep force −E J_t v of the new
-        # contact (its rows, gains E = ε C / V, point and frame) minus the old contact's
-        qvel = pre.qvel
-        f_new = -np.einsum("nij,nj->ni", (pre.eps[j] / pre.speed[j])[:, None, None]
-                           * pre.C[j], np.einsum("nkv,v->nk", pre.Jc[j], qvel))
-        f_old = -np.einsum("nij,nj->ni", (eps0[j] / speed0[j])[:, None, None] * C0[j],
-                           np.einsum("nkv,v->nk", st["Jc"][j], qvel))
-        creep_jump = (
-            _cj.contact_wrenches(zero, f_new, pre.nw[j], pre.Tw[j], pre.Qw[j],
-                                 wheel_com[j])[1]
-            - _cj.contact_wrenches(zero, f_old, nw0[j], Tw0[j], Qw0[j], com0[j])[1])
-        kick = np.zeros((self.n, 6))
-        kick[j] = _cj.kick_correction(phi[j], np.full(j.size, CREEP_THETA_MIN), normal_jump,
-                                      creep_jump)
-        return kick
+        self._jumps.track(d, pre, lam, sec, self._creep_stiffness, self.options.implicit_creep)
 
     def _active_set(self, d: mujoco.MjData, pre: StepFrame, a0, H, P, h: float,
                     candidate: np.ndarray, sec: dict | None = None,
