@@ -1980,15 +1980,11 @@ class WheelRailSolver:
         self._contact_forces(self._force_model, pre, d, lam, F)
 
     def _apply_flange(self, d: mujoco.MjData, Ff: np.ndarray) -> None:
+        """The flange force of the numpy flange law at its point (the compiled flange kernel
+        adds its own)."""
         if self._flange_apply is None:
             return
-        Qf, on = self._flange_apply
-        if not on.any():
-            return
-        rw = Qf - np.asarray(d.xipos)[self.wheel_body]
-        xf = np.zeros((d.xfrc_applied.shape[0], 6))
-        np.add.at(xf, self.wheel_body, np.concatenate([Ff, _cross(rw, Ff)], axis=1))
-        d.xfrc_applied[:] += xf
+        _forces.flange_numpy(self._force_model, d, *self._flange_apply, Ff)
 
     def _record(self, pre, lam, F, Ff, FNf, wf, lifting, gap) -> StepContact:
         cp = pre.cp

@@ -6,7 +6,8 @@ body's centre of mass, moment ``(Q − c) × F``), added to what is there.
   :func:`contact_forces_compiled` (the main contacts' λ R3 on the carrier, the creep force and
   spin moment on the wheel), :func:`second_normal_numpy` / :func:`second_normal_compiled` (the
   second contacts' λ₂ along their normal on the carrier);
-* explicit forces (stage 6, before MuJoCo's acceleration pass): :func:`second_friction_numpy`
+* explicit forces (stage 6, before MuJoCo's acceleration pass): :func:`flange_numpy` (the
+  numpy flange law's force; the compiled flange kernel adds its own), :func:`second_friction_numpy`
   / :func:`second_friction_compiled` (the second contacts' dry friction, §1.4.3).
 
 Each pair has one signature; the layer picks one version when it is built (the compiled one
@@ -61,6 +62,18 @@ def contact_forces_compiled(fm: ForceModel, f: Any, d: Any, lam: np.ndarray,
     apply_contact_kernel(d.xfrc_applied, fm.carrier, fm.wheel, f.Qw, d.xipos,
                          np.ascontiguousarray(lam, dtype=float),
                          np.ascontiguousarray(F, dtype=float), f.nw, f.Tw)
+
+
+def flange_numpy(fm: ForceModel, d: Any, Qf: np.ndarray, on: np.ndarray,
+                 Ff: np.ndarray) -> None:
+    """The flange forces Ff (n, 3) at the flange points Qf (n, 3) on the wheel bodies where
+    ``on`` (§1.4.3; the compiled flange kernel adds them as it evaluates the law)."""
+    if not on.any():
+        return
+    rw = Qf - np.asarray(d.xipos)[fm.wheel]
+    xf = np.zeros((d.xfrc_applied.shape[0], 6))
+    np.add.at(xf, fm.wheel, np.concatenate([Ff, _cross(rw, Ff)], axis=1))
+    d.xfrc_applied[:] += xf
 
 
 def second_normal_numpy(fm: ForceModel, d: Any, sec: dict, lam2: np.ndarray) -> None:
