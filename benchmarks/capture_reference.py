@@ -16,6 +16,10 @@ a SHA-256 of their bytes.
     python benchmarks/capture_reference.py store  REF.npz   # at the reference commit
     python benchmarks/capture_reference.py check  REF.npz   # after a change: differences must be 0
 
+``benchmarks/data/capture_1f0f79c.npz`` (with its ``.state.npz``) is the store made at commit
+1f0f79c, the commit before the layer redesign of issue 12 (fast and numpy paths on the same
+machine; a check on another machine or library build may differ by round-off).
+
 The curve state (``REF.npz`` + ``.state.npz``) is made by the ``store`` call: the fast equality
 run from t = 0 to 4.2 s; the restart puts qpos, qvel and time into a fresh ``Simulation`` (no
 settling) and resets the layer and the drive, the same way at every commit.

@@ -1,5 +1,10 @@
 """The wheel/rail layer's step as data and stages (docs/architecture.md).
 
-:mod:`.frame` holds the step frame (what one step computes, named arrays with shapes and units)
-and the packed geometry path's fixed buffers (allocated once per model).
+* :mod:`.frame`: the step frame (what one step computes, named arrays with shapes and units)
+  and the packed geometry path's fixed buffers (allocated once per model);
+* the stages moved out of :class:`wheelrail_mj.solver.WheelRailSolver` so far, each with its
+  numpy and compiled versions of one signature: :mod:`.creep` (creep terms, with
+  :mod:`.creep_fused`), :mod:`.response` (MuJoCo's response), :mod:`.selection` (candidate rows
+  of the unilateral solve), :mod:`.forces` (forces into MuJoCo), :mod:`.jump` (contact-jump
+  correction), :mod:`.events` (lift, landing, derailment).
 """
