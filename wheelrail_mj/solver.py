@@ -478,6 +478,9 @@ class WheelRailSolver:
     def _bind_stages(self) -> None:
         """Each moved stage's compiled or numpy version (same signature), chosen here once."""
         fast = self._fast
+        # the packed geometry path where it applies (its buffers are made here, once)
+        self._geometry = self._geometry_fast if fast and self._geo_ready() else self._geometry_numpy
+        self._rows_stage = self._prepare_fast if fast else self._prepare_reference
         self._derail_events = (_events.derail_events_compiled if fast
                                else _events.derail_events_numpy)
         self._contact_forces = (_forces.contact_forces_compiled if fast
@@ -537,9 +540,9 @@ class WheelRailSolver:
         return SECANT_EXTRAPOLATION * qvel + (1.0 - SECANT_EXTRAPOLATION) * prev
 
     # ------------------------------------------------------------------ geometry
-    def _geometry(self, d: mujoco.MjData):
-        if self._fast and self._geo_ready():
-            return self._geometry_fast(d)
+    def _geometry_numpy(self, d: mujoco.MjData):
+        """Track frames, contact search, tread choice and pairing (stages 1–3) by the readable
+        functions; returns (cp, R, origin, x_loc, RG_loc)."""
         v = self.vehicle
         x = np.asarray(d.site_xpos)[self.site_ids]
         RG = np.asarray(d.site_xmat)[self.site_ids].reshape(-1, 3, 3).transpose(0, 2, 1)
@@ -624,7 +627,7 @@ class WheelRailSolver:
         )
 
     def _geometry_fast(self, d: mujoco.MjData):
-        """:meth:`_geometry` + :meth:`_tread_contact` on the packed arrays of the contact
+        """:meth:`_geometry_numpy` on the packed arrays of the contact
         kernels (one compiled call each for the frames, the local coordinates, the search, the
         tread choice): same equations, no per-step Python objects but the ContactPoint views."""
         g = self._geo
@@ -1186,12 +1189,16 @@ class WheelRailSolver:
                                body, point, dirs, rot, out, False)
         return out
 
-    def _prepare(self, m: mujoco.MjModel, d: mujoco.MjData):
-        """Geometry, rows, explicit creepages and creep coefficients of all wheels."""
+    def _prepare(self, m: mujoco.MjModel, d: mujoco.MjData) -> StepFrame:
+        """Geometry, rows, explicit creepages and creep coefficients of all wheels (stages 1–5)
+        into the step frame; each stage's version bound in :meth:`_bind_stages`."""
         self._droll: np.ndarray | None = None  # dφ/ds at each wheel (n,), set where evaluated
         cp, R, origin, x_loc, RG_loc = self._geometry(d)
-        if self._fast:
-            return self._prepare_fast(m, d, cp, R, origin, x_loc, RG_loc)
+        return self._rows_stage(m, d, cp, R, origin, x_loc, RG_loc)
+
+    def _prepare_reference(self, m: mujoco.MjModel, d: mujoco.MjData, cp, R, origin, x_loc,
+                           RG_loc) -> StepFrame:
+        """The rows (stage 4) by the readable functions (``mj_jacBodyCom`` per body)."""
         Qw = origin + self._to_world_vec(R, np.asarray(cp.Q))
         Pw = origin + self._to_world_vec(R, np.asarray(cp.P))
         Tw = self._to_world_vec(R, np.asarray(cp.T))
