@@ -11,9 +11,7 @@ arithmetic in three compiled calls:
 - :func:`solve_system_kernel`: ``H = M + J_cᵀ diag(efc_D) J_c`` over MuJoCo's active rows
   (from its sparse ``efc_J``), ``G = h K⁻¹ M H⁻¹ [J_nᵀ J_tᵀ]``, the (k × k) system for λ and the
   implicit creep forces, and its solution: the equations of ``WheelRailSolver._solve_system``;
-- :func:`apply_kernel`: the forces at Q as ``xfrc_applied`` (force at the centre of mass and
-  the moment ``(Q − c) × F``), accumulated per body.
-- the per-step glue on the contact kernels' packed rows (issue 7, second round):
+- the per-step glue on the contact kernels' packed rows:
   :func:`local_coords_kernel` (G and RG in {IC}), :func:`tread_select_kernel` (the tread
   contact of a wheel with a fixed flange point), :func:`prepare_rows_kernel` (world contact
   frames, the 6n rows, their products with qvel along the dof chains, the mechanics inputs),
@@ -29,8 +27,18 @@ from __future__ import annotations
 
 import numpy as np
 
-from ._numba import AVAILABLE  # noqa: F401 - re-exported: solver checks _jit.AVAILABLE
-from ._numba import jit as _jit
+from .jit import AVAILABLE  # noqa: F401 - re-exported: solver checks _jit.AVAILABLE
+from .jit import jit as _jit
+from .kernels.layout import (
+    O_CURV,
+    O_GAP,
+    O_P,
+    O_Q,
+    O_R,
+    O_T,
+    O_TANA,
+    O_W,
+)
 
 # creep_theta's stiff-mode guard θ = max(θ_min, 1 − THETA_GUARD / x) (solver.creep_theta)
 THETA_GUARD = 2.0
@@ -232,36 +240,6 @@ def solve_system_kernel(M, nefc, sparse, rownnz, rowadr, colind, efc_J, efc_D, e
 
 
 @_jit
-def apply_kernel(xfrc, carrier, wheel, rc, rw, fN, ft, mz):
-    """Add the normal force fN (n,3) at Q on the carrier bodies and the creep force ft (n,3) at
-    Q plus the spin moment mz (n,3) on the wheel bodies to ``xfrc_applied`` (nbody, 6)."""
-    for i in range(carrier.shape[0]):
-        c = carrier[i]
-        xfrc[c, 0] += fN[i, 0]
-        xfrc[c, 1] += fN[i, 1]
-        xfrc[c, 2] += fN[i, 2]
-        xfrc[c, 3] += rc[i, 1] * fN[i, 2] - rc[i, 2] * fN[i, 1]
-        xfrc[c, 4] += rc[i, 2] * fN[i, 0] - rc[i, 0] * fN[i, 2]
-        xfrc[c, 5] += rc[i, 0] * fN[i, 1] - rc[i, 1] * fN[i, 0]
-        w = wheel[i]
-        xfrc[w, 0] += ft[i, 0]
-        xfrc[w, 1] += ft[i, 1]
-        xfrc[w, 2] += ft[i, 2]
-        xfrc[w, 3] += rw[i, 1] * ft[i, 2] - rw[i, 2] * ft[i, 1] + mz[i, 0]
-        xfrc[w, 4] += rw[i, 2] * ft[i, 0] - rw[i, 0] * ft[i, 2] + mz[i, 1]
-        xfrc[w, 5] += rw[i, 0] * ft[i, 1] - rw[i, 1] * ft[i, 0] + mz[i, 2]
-
-
-# ---------------------------------------------------------------------------------------------
-# Per-step glue of the fast path: the frame transforms, the tread/flange selection and the
-# flange force, each one compiled call on the packed arrays of the contact kernels (column
-# layout: wheelrail_mj.kernels.geometry_kernel O_*), instead of ~10 small numpy calls each.
-# Packed columns used here (geometry_kernel): Q 2..4, P 5..7, gap 8, T 9..17, R 18..26, tan α 27,
-# curvatures 30..32 (wheel rolling, wheel lateral, rail lateral).
-_O_W, _O_Q, _O_P, _O_GAP, _O_T, _O_R, _O_TANA, _O_CURV = 0, 2, 5, 8, 9, 18, 27, 30
-
-
-@_jit
 def local_coords_kernel(site_xpos, site_xmat, site_ids, R, origin, x_site, x_loc, RG_loc):
     """Wheel centres G and frozen-wheel rotations in the local track frames {IC} (§1.2.2).
 
@@ -296,7 +274,7 @@ def tread_select_kernel(packed, cand_w, cand_g, has_wf, side, bound, w_sel, bad)
     n = packed.shape[0]
     count = 0
     for i in range(n):
-        w = packed[i, _O_W]
+        w = packed[i, O_W]
         w_sel[i] = w
         bad[i] = False
         if not has_wf[i] or not (w * side[i] < bound[i]):
@@ -331,19 +309,19 @@ def world_rows_kernel(packed, R, origin, x_site, frame_R, Qw, Pw, Tw, Rw, cos_a,
             q = origin[i, c]
             p = origin[i, c]
             for j in range(3):
-                q += packed[i, _O_Q + j] * R[i, j, c]
-                p += packed[i, _O_P + j] * R[i, j, c]
+                q += packed[i, O_Q + j] * R[i, j, c]
+                p += packed[i, O_P + j] * R[i, j, c]
             Qw[i, c] = q
             Pw[i, c] = p
             for r in range(3):
                 t = 0.0
                 u = 0.0
                 for j in range(3):
-                    t += packed[i, _O_T + 3 * r + j] * R[i, j, c]
-                    u += packed[i, _O_R + 3 * r + j] * R[i, j, c]
+                    t += packed[i, O_T + 3 * r + j] * R[i, j, c]
+                    u += packed[i, O_R + 3 * r + j] * R[i, j, c]
                 Tw[i, r, c] = t
                 Rw[i, r, c] = u
-        ta = packed[i, _O_TANA]
+        ta = packed[i, O_TANA]
         cos_a[i] = 1.0 / np.sqrt(1.0 + ta * ta)
         for c in range(3):
             pt[i, c] = Qw[i, c]
@@ -389,17 +367,17 @@ def flange_kernel(fp, R, origin, has, wf, xipos, cvel, subtree_com, body_rootid,
         nf1 = 0.0
         nf2 = 0.0
         for j in range(3):
-            nf0 += fp[i, _O_R + 6 + j] * R[i, j, 0]
-            nf1 += fp[i, _O_R + 6 + j] * R[i, j, 1]
-            nf2 += fp[i, _O_R + 6 + j] * R[i, j, 2]
+            nf0 += fp[i, O_R + 6 + j] * R[i, j, 0]
+            nf1 += fp[i, O_R + 6 + j] * R[i, j, 1]
+            nf2 += fp[i, O_R + 6 + j] * R[i, j, 2]
         for c in range(3):
             q = origin[i, c]
             for j in range(3):
-                q += fp[i, _O_Q + j] * R[i, j, c]
+                q += fp[i, O_Q + j] * R[i, j, c]
             Qf[i, c] = q
-        ta = fp[i, _O_TANA]
+        ta = fp[i, O_TANA]
         cosa = 1.0 / np.sqrt(1.0 + ta * ta)
-        pen = -fp[i, _O_GAP] * cosa if has[i] else 0.0
+        pen = -fp[i, O_GAP] * cosa if has[i] else 0.0
         # material point of the wheel (m) and frozen point of the carrier (f) at Qf
         vm0, vm1, vm2 = _point_velocity(cvel, subtree_com, body_rootid, wheel[i], Qf[i])
         vf0, vf1, vf2 = _point_velocity(cvel, subtree_com, body_rootid, carrier[i], Qf[i])
@@ -447,41 +425,6 @@ def flange_kernel(fp, R, origin, has, wf, xipos, cvel, subtree_com, body_rootid,
         xfrc[b, 4] += rz * fx - rx * fz
         xfrc[b, 5] += rx * fy - ry * fx
     return True
-
-
-@_jit
-def creep_inputs_kernel(vQ, omega3, Tw, v_mat, omega):
-    """Inputs of the fused mechanics kernel from the rows' velocities ``vQ`` (n, 2) = (T1·v_Q,
-    T2·v_Q) and ``omega3`` (n,) = T3·ω: the material velocity without its normal part,
-    ``vQ0 T1 + vQ1 T2``, and the spin part of ω, ``omega3 T3`` (n, 3) world (creepages
-    1.27–1.29; solver._stack_vq, _omega_vec)."""
-    for i in range(vQ.shape[0]):
-        for c in range(3):
-            v_mat[i, c] = vQ[i, 0] * Tw[i, 0, c] + vQ[i, 1] * Tw[i, 1, c]
-            omega[i, c] = omega3[i] * Tw[i, 2, c]
-
-
-@_jit
-def creep_outputs_kernel(mo, C, kal, xi, speed, eps, a, b):
-    """The creep terms the solve and the record read from the mechanics kernel's rows ``mo``
-    (columns mechanics_kernel.M_*: ξ 0..2, V 3, a 4, b 5, ε 13, k11 k22 k23 k33 14..17): the
-    (n, 3, 3) creep-coefficient blocks C of (1.30) and copies of the rest."""
-    for i in range(mo.shape[0]):
-        for r in range(3):
-            xi[i, r] = mo[i, r]
-            for c in range(3):
-                C[i, r, c] = 0.0
-        for k in range(4):
-            kal[i, k] = mo[i, 14 + k]
-        speed[i] = mo[i, 3]
-        a[i] = mo[i, 4]
-        b[i] = mo[i, 5]
-        eps[i] = mo[i, 13]
-        C[i, 0, 0] = mo[i, 14]
-        C[i, 1, 1] = mo[i, 15]
-        C[i, 1, 2] = mo[i, 16]
-        C[i, 2, 1] = -mo[i, 16]
-        C[i, 2, 2] = mo[i, 17]
 
 
 def row_chains(row_body, body_dofadr, body_dofnum, body_parentid, dof_parentid):
@@ -553,90 +496,13 @@ def prepare_rows_kernel(packed, R, origin, x_site, frame_R, cdof, subtree_com, b
         for c in range(3):
             v_mat[i, c] = a0 * Tw[i, 0, c] + a1 * Tw[i, 1, c]
             omega[i, c] = a2 * Tw[i, 2, c]
-            curv[c, i] = packed[i, _O_CURV + c]
-
-
-@_jit
-def apply_contact_kernel(xfrc, carrier, wheel, Qw, xipos, lam, F, nw, Tw):
-    """:func:`apply_kernel` from the solution itself: normal force ``λ R3`` at Q on the carrier,
-    creep force ``F1 T1 + F2 T2`` at Q and spin moment ``M3 T3`` on the wheel (1.14–1.15,
-    1.27–1.30), lever arms from the bodies' centres of mass ``xipos``."""
-    for i in range(carrier.shape[0]):
-        c = carrier[i]
-        w = wheel[i]
-        fn0 = lam[i] * nw[i, 0]
-        fn1 = lam[i] * nw[i, 1]
-        fn2 = lam[i] * nw[i, 2]
-        rc0 = Qw[i, 0] - xipos[c, 0]
-        rc1 = Qw[i, 1] - xipos[c, 1]
-        rc2 = Qw[i, 2] - xipos[c, 2]
-        xfrc[c, 0] += fn0
-        xfrc[c, 1] += fn1
-        xfrc[c, 2] += fn2
-        xfrc[c, 3] += rc1 * fn2 - rc2 * fn1
-        xfrc[c, 4] += rc2 * fn0 - rc0 * fn2
-        xfrc[c, 5] += rc0 * fn1 - rc1 * fn0
-        ft0 = F[i, 0] * Tw[i, 0, 0] + F[i, 1] * Tw[i, 1, 0]
-        ft1 = F[i, 0] * Tw[i, 0, 1] + F[i, 1] * Tw[i, 1, 1]
-        ft2 = F[i, 0] * Tw[i, 0, 2] + F[i, 1] * Tw[i, 1, 2]
-        rw0 = Qw[i, 0] - xipos[w, 0]
-        rw1 = Qw[i, 1] - xipos[w, 1]
-        rw2 = Qw[i, 2] - xipos[w, 2]
-        xfrc[w, 0] += ft0
-        xfrc[w, 1] += ft1
-        xfrc[w, 2] += ft2
-        xfrc[w, 3] += rw1 * ft2 - rw2 * ft1 + F[i, 2] * Tw[i, 2, 0]
-        xfrc[w, 4] += rw2 * ft0 - rw0 * ft2 + F[i, 2] * Tw[i, 2, 1]
-        xfrc[w, 5] += rw0 * ft1 - rw1 * ft0 + F[i, 2] * Tw[i, 2, 2]
-
-
-@_jit
-def drive_kick_kernel(jacp, R, minv_solve_rhs):
-    """The forward drive's row J = t · J_B (ConstantSpeedDrive.kick): ``t`` the tangent IC1 =
-    R[0, 0] of the drive body's local frame, J_B (3, nv) its point Jacobian; written into
-    ``minv_solve_rhs`` (1, nv), the right-hand side of mj_solveM."""
-    for j in range(jacp.shape[1]):
-        minv_solve_rhs[0, j] = (R[0, 0, 0] * jacp[0, j] + R[0, 0, 1] * jacp[1, j]
-                                + R[0, 0, 2] * jacp[2, j])
-
-
-@_jit
-def drive_apply_kernel(J, minv_jt, qvel, speed):
-    """The least impulsive change ``Δq̇ = M⁻¹Jᵀ (V − J q̇) / (J M⁻¹ Jᵀ)`` applied to qvel in place
-    (J, M⁻¹Jᵀ (1, nv)); returns the impulse λ [N s], NaN where J M⁻¹ Jᵀ ≤ 0 (nothing done)."""
-    a = 0.0
-    jq = 0.0
-    for j in range(J.shape[1]):
-        a += J[0, j] * minv_jt[0, j]
-        jq += J[0, j] * qvel[j]
-    if not a > 0.0:
-        return np.nan
-    lam = (speed - jq) / a
-    for j in range(J.shape[1]):
-        qvel[j] += minv_jt[0, j] * lam
-    return lam
-
-
-@_jit
-def derail_flags_kernel(w, gap, side, tip, engaged, lift_gap, climbed, lifted):
-    """WheelRailSolver._check_derail's tests: ``climbed`` = contact past the flange tip
-    (``w·side < tip·side``, tip known), ``lifted`` = released wheel with gap > lift_gap;
-    returns how many wheels have either."""
-    count = 0
-    for i in range(w.shape[0]):
-        c = np.isfinite(tip[i]) and w[i] * side[i] < tip[i] * side[i]
-        lf = (not engaged[i]) and gap[i] > lift_gap
-        climbed[i] = c
-        lifted[i] = lf
-        if c or lf:
-            count += 1
-    return count
+            curv[c, i] = packed[i, O_CURV + c]
 
 
 # ---------------------------------------------------------------------------------------------
-# Issue 7, third round: the per-step bookkeeping that was still numpy glue (the two-point
-# pairing test, the solve's inputs, the second contacts' rows and forces), one compiled call
-# each. Same equations as the numpy code they replace (tests/test_perf_kernels2.py).
+# The per-step bookkeeping of two-point contact and the solve's inputs (the pairing test, the
+# solve's inputs, the second contacts' rows and forces), one compiled call each. Same equations
+# as the numpy path's code (tests/test_perf_kernels2.py).
 
 
 @_jit
@@ -761,13 +627,13 @@ def second_rows_kernel(fp, idx, R, origin, carrier, wheel, x_site, frame_R, cdof
             q = origin[i, c]
             nn = 0.0
             for j in range(3):
-                q += fp[i, _O_Q + j] * R[i, j, c]
-                nn += fp[i, _O_R + 6 + j] * R[i, j, c]
+                q += fp[i, O_Q + j] * R[i, j, c]
+                nn += fp[i, O_R + 6 + j] * R[i, j, c]
             Q[k, c] = q
             normal[k, c] = nn
-        ta = fp[i, _O_TANA]
+        ta = fp[i, O_TANA]
         ca = 1.0 / np.sqrt(1.0 + ta * ta)
-        gap[k] = fp[i, _O_GAP] * ca
+        gap[k] = fp[i, O_GAP] * ca
         body[k] = carrier[i]
         body[4 * m + k] = carrier[i]
         for c in range(3):
@@ -783,7 +649,7 @@ def second_rows_kernel(fp, idx, R, origin, carrier, wheel, x_site, frame_R, cdof
             dirs[r, a] = 1.0
         if use_droll and droll[i] != 0.0:
             any_rate = True
-            coef[k] = -droll[i] * (fp[i, _O_Q + 1] + ta * fp[i, _O_Q + 2]) * ca
+            coef[k] = -droll[i] * (fp[i, O_Q + 1] + ta * fp[i, O_Q + 2]) * ca
     rows = np.zeros((5 * m, nv))
     point_rows_kernel(cdof, subtree_com, body_rootid, body_dofadr, body_dofnum, body_parentid,
                       dof_parentid, body, pts, dirs, rot, rows, False)
@@ -799,59 +665,6 @@ def second_rows_kernel(fp, idx, R, origin, carrier, wheel, x_site, frame_R, cdof
                 acc += rows[m + 3 * k + a, j] * qvel[j]
             v_mat[k, a] = acc
     return any_rate
-
-
-@_jit
-def second_friction_kernel(xfrc, wheel_body, Q, xipos, v_mat, normal, prev, mu, eps, ft):
-    """The second contacts' dry friction (:func:`wheelrail_mj.mechanics.flange.dry_friction`,
-    §1.4.3): ft (m, 3) = −μ N_prev v_t / sqrt(|v_t|² + eps²), added at Q on the wheel bodies to
-    ``xfrc_applied``. Returns whether any N_prev > 0 (else nothing is added, ft is zero)."""
-    m = prev.shape[0]
-    anyp = False
-    for k in range(m):
-        if prev[k] > 0.0:
-            anyp = True
-    if not anyp:
-        for k in range(m):
-            for c in range(3):
-                ft[k, c] = 0.0
-        return False
-    for k in range(m):
-        vn = v_mat[k, 0] * normal[k, 0] + v_mat[k, 1] * normal[k, 1] + v_mat[k, 2] * normal[k, 2]
-        tx = v_mat[k, 0] - vn * normal[k, 0]
-        ty = v_mat[k, 1] - vn * normal[k, 1]
-        tz = v_mat[k, 2] - vn * normal[k, 2]
-        s = -mu[k] * prev[k] / np.sqrt(tx * tx + ty * ty + tz * tz + eps * eps)
-        ft[k, 0] = s * tx
-        ft[k, 1] = s * ty
-        ft[k, 2] = s * tz
-    _add_point_forces(xfrc, wheel_body, Q, xipos, ft)
-    return True
-
-
-@_jit
-def _add_point_forces(xfrc, body, Q, xipos, F):
-    for k in range(body.shape[0]):
-        b = body[k]
-        rx = Q[k, 0] - xipos[b, 0]
-        ry = Q[k, 1] - xipos[b, 1]
-        rz = Q[k, 2] - xipos[b, 2]
-        xfrc[b, 0] += F[k, 0]
-        xfrc[b, 1] += F[k, 1]
-        xfrc[b, 2] += F[k, 2]
-        xfrc[b, 3] += ry * F[k, 2] - rz * F[k, 1]
-        xfrc[b, 4] += rz * F[k, 0] - rx * F[k, 2]
-        xfrc[b, 5] += rx * F[k, 1] - ry * F[k, 0]
-
-
-@_jit
-def second_normal_kernel(xfrc, carrier, Q, xipos, lam, normal, fN):
-    """The second contacts' normal forces fN = λ₂ n (m, 3) at Q on the carriers, added to
-    ``xfrc_applied``."""
-    for k in range(lam.shape[0]):
-        for c in range(3):
-            fN[k, c] = lam[k] * normal[k, c]
-    _add_point_forces(xfrc, carrier, Q, xipos, fN)
 
 
 @_jit

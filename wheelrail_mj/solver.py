@@ -1,7 +1,8 @@
 """The per-step wheel/rail layer: normal contact as an equality solved in a custom loop coupled
 to MuJoCo's constraint solver, linearly implicit creep, flange forces (Samin & Fisette §1.2–1.4).
 
-This is the one file that holds the custom solver loop. One step of :class:`WheelRailSolver`:
+The stages of the step, the step frame and where each equation of the seed lives:
+docs/architecture.md. One step of :class:`WheelRailSolver`:
 
 1. **Geometry** (§1.2.1, §1.2.2). The frozen-wheel poses (``site_xpos``, ``site_xmat``) are
    expressed in each wheel's local straight track {IC} (tangent at the point C of the curve,
@@ -17,7 +18,8 @@ This is the one file that holds the custom solver loop. One step of :class:`Whee
    ``mj_fwdAcceleration``, ``mj_fwdConstraint``). An extra generalised force f changes it by
    ``H⁻¹ f`` with ``H = M + J_cᵀ diag(efc_D) J_c`` over MuJoCo's *active* rows (``efc_state``
    quadratic): the Newton/CG cost is quadratic on the active set, so this is exact as long as the
-   active set does not change within the step (DESIGN.md: M alone gave 170 µm gaps).
+   active set does not change within the step (M alone gave 170 µm gaps: docs/architecture.md,
+   "Coupling to MuJoCo").
    The integrator's own implicit damping is included: Euler integrates ``dof_damping`` implicitly,
    ``v⁺ = v + h K⁻¹ M qacc`` with ``K = M + h diag(dof_damping)``.
 4. **One linear system** for the normal multipliers λ (one per wheel) and the creep forces
@@ -25,7 +27,8 @@ This is the one file that holds the custom solver loop. One step of :class:`Whee
 
    - ``J_n v⁺ = −β g / h``: velocity-level stabilisation of h1 = 0 (a semi-implicit Euler
      position update then closes the gap in one step to first order; no J̇q̇ term is needed,
-     which avoids the spinning-wheel centripetal term of a generic jacDot, DESIGN.md);
+     which avoids the spinning-wheel centripetal term of a generic jacDot,
+     docs/architecture.md "Coupling to MuJoCo");
    - ``F = −ε C J_t (θ v⁺ + (1 − θ) v) / V`` (1.30, linearly implicit creep, θ-method, see
      "Creep in time" below): C holds Kalker's k11, k22, k23, k33 with the Hertz ellipse of the
      previous step's λ, as the seed does; ε the secant saturation factor of the creep law
@@ -141,9 +144,24 @@ import numpy as np
 
 from wheelrail_mj import _solver_jit as _jit
 from wheelrail_mj import _solver_sparse as _sp
-from wheelrail_mj import contact_jump as _cj
 from wheelrail_mj import geometry as _geometry_mod
 from wheelrail_mj import second_contact as _sc
+from wheelrail_mj.kernels.layout import O_ANGLE, O_NCAND, O_VALID
+from wheelrail_mj.layer import creep as _creep
+from wheelrail_mj.layer import events as _events
+from wheelrail_mj.layer import forces as _forces
+from wheelrail_mj.layer import jump as _jump
+from wheelrail_mj.layer import response as _response
+from wheelrail_mj.layer import selection as _selection
+from wheelrail_mj.layer.events import LIFT_DERAIL_GAP, LiftEvent  # noqa: F401 - public here
+from wheelrail_mj.layer.frame import PackedGeometry, StepFrame
+from wheelrail_mj.layer.response import (  # noqa: F401 - public here
+    constrained_hessian,
+    dense_constraint_jacobian,
+    velocity_map,
+    velocity_map_used,
+)
+from wheelrail_mj.layer.selection import CANDIDATE_GAP_G  # noqa: F401 - public here
 
 # Velocity-level stabilisation gain β of h1 (1.4): the step's normal rows hold
 # J_n v⁺ = −β g / h. That is MuJoCo's reference acceleration J a = −b J v − k g integrated by
@@ -159,17 +177,10 @@ BAUMGARTE_BETA = 0.25
 # stiff damper instead of dividing by a vanishing speed.
 SPEED_EPS = 0.05
 # Contact-mode (injected condim-1 contact) impedance: solimp ~ 1 makes the constraint near-hard,
-# solref time constant of two steps and critical damping (DESIGN.md: gap < 1 µm at 2e-4 s).
+# solref time constant of two steps and critical damping (gap < 1 µm at 2e-4 s:
+# docs/architecture.md, "Coupling to MuJoCo").
 CONTACT_SOLIMP = (0.9999, 0.9999, 0.001, 0.5, 2.0)
 CONTACT_SOLREF_STEPS = 2.0
-# A gap beyond this (m) on a released wheel while it flies is still 'in the air'; a wheel whose
-# gap exceeds LIFT_DERAIL_GAP has derailed (lifted off its rail by more than the flange needs).
-LIFT_DERAIL_GAP = 0.03
-# A released row is a candidate when β g + h J v ≤ CANDIDATE_GAP_G g h² (it may need force this
-# step, WheelRailSolver._contact_candidates): 10 g bounds the normal acceleration a step of a
-# railway vehicle reaches short of an impact (the unilateral solve then decides; a larger
-# value only costs extra solves while a wheel flies).
-CANDIDATE_GAP_G = 10.0
 # Bound of the unilateral solve (WheelRailSolver._active_set): solves per candidate row.
 LCP_MAX_SOLVES_PER_ROW = 3
 # An inactive candidate row whose w = J v⁺ + β g / h at the current solution exceeds this [m/s]
@@ -187,8 +198,6 @@ FLANGE_ZONE_FRACTION = 0.5
 # v_{n−3/2} (1.5: linear extrapolation by half a step; 1.0 would be the start velocity, first
 # order: 60 m/s, SHE law, 1 ms vs 0.1 ms amplitude 3.0 % apart with it, see module docstring).
 SECANT_EXTRAPOLATION = 1.5
-# Default normal force seed for the first step's Hertz ellipse when no λ is known yet (N).
-_MIN_NORMAL_FOR_HERTZ = 1.0
 
 # θ of the creep rows F = −E J_t (θ v⁺ + (1 − θ) v) (module docstring, "Creep in time"): 1/2 is
 # the mid-step velocity of the leapfrog view (second order); creep_theta raises it to
@@ -208,7 +217,6 @@ JUMP_CORRECTION_MAX_STIFFNESS = 2.0 * CREEP_THETA_GUARD
 _CREEP_THETA = {"trapezoidal": CREEP_THETA_MIN, "backward-euler": 1.0}
 
 _QUADRATIC = int(mujoco.mjtConstraintState.mjCNSTRSTATE_QUADRATIC)
-_SATISFIED = int(mujoco.mjtConstraintState.mjCNSTRSTATE_SATISFIED)
 # λ₂ and active₂ of a step without second contacts (read-only: shared by every such step)
 _NO_SECOND_F = np.zeros(0)
 _NO_SECOND_F.setflags(write=False)
@@ -254,59 +262,6 @@ def point_rows(jp: np.ndarray, jr: np.ndarray, r: np.ndarray, dirs: np.ndarray) 
     """
     rxd = _cross(r[:, None, :], dirs)
     return np.einsum("nkj,njv->nkv", dirs, jp) + np.einsum("nkj,njv->nkv", rxd, jr)
-
-
-def dense_constraint_jacobian(m: mujoco.MjModel, d: mujoco.MjData) -> np.ndarray:
-    """``efc_J`` as a dense (nefc, nv) array, whether MuJoCo stores it sparse or dense."""
-    nefc, nv = d.nefc, m.nv
-    if nefc == 0:
-        return np.zeros((0, nv))
-    if mujoco.mj_isSparse(m):
-        rownnz = np.asarray(d.efc_J_rownnz[:nefc])
-        rowadr = np.asarray(d.efc_J_rowadr[:nefc])
-        rows = np.repeat(np.arange(nefc), rownnz)
-        idx = np.concatenate([np.arange(a, a + k) for a, k in zip(rowadr, rownnz, strict=True)])
-        J = np.zeros((nefc, nv))
-        J[rows, np.asarray(d.efc_J_colind)[idx]] = np.asarray(d.efc_J)[idx]
-        return J
-    return np.asarray(d.efc_J[: nefc * nv]).reshape(nefc, nv).copy()
-
-
-def constrained_hessian(m: mujoco.MjModel, d: mujoco.MjData) -> np.ndarray:
-    """MuJoCo's constrained Hessian ``H = M + J_cᵀ diag(efc_D) J_c`` over its active rows.
-
-    Valid after the constraint stage (``efc_state``, ``efc_D`` of the current solve). Rows in a
-    cone state (elliptic friction cones of native contacts) are left out: their Hessian block is
-    not diagonal; pyramidal cones (MuJoCo's default) are exact.
-    """
-    M = np.zeros((m.nv, m.nv))
-    mujoco.mj_fullM(m, d, M)
-    nefc = d.nefc
-    if nefc:
-        active = np.asarray(d.efc_state[:nefc]) == _QUADRATIC
-        if active.any():
-            J = dense_constraint_jacobian(m, d)[active]
-            D = np.asarray(d.efc_D[:nefc])[active]
-            M += J.T @ (D[:, None] * J)
-    return M
-
-
-def velocity_map(m: mujoco.MjModel, d: mujoco.MjData, M: np.ndarray, h: float) -> np.ndarray | None:
-    """``K⁻¹ M`` of the integrator's velocity update ``v⁺ = v + h K⁻¹ M qacc``, or None for K = M.
-
-    Euler treats ``dof_damping`` implicitly (unless ``eulerdamp`` is disabled); implicitfast and
-    implicit also treat damping implicitly: the ``dof_damping`` part is included here (tendon and
-    actuator damping under the implicit integrators are not; use Euler for exactness).
-    """
-    damping = np.asarray(m.dof_damping)
-    if not damping.any():
-        return None
-    if m.opt.integrator == mujoco.mjtIntegrator.mjINT_EULER and (
-        m.opt.disableflags & mujoco.mjtDisableBit.mjDSBL_EULERDAMP
-    ):
-        return None
-    K = M + h * np.diag(damping)
-    return np.linalg.solve(K, M)
 
 
 # ----------------------------------------------------------------------------- the step state
@@ -357,17 +312,6 @@ class StepContact:
     kalker: np.ndarray  # (n, 4) k11, k22 [N], k23 [N m], k33 [N m²] of (1.30) used this step
     x_local: np.ndarray
     RG_local: np.ndarray
-
-
-@dataclass(frozen=True)
-class LiftEvent:
-    """A wheel that needed tension (λ < 0) or left its rail."""
-
-    time: float
-    wheel: int
-    name: str
-    kind: str  # "lift" | "derail-lift" | "flange-climb" | "reengage"
-    value: float
 
 
 @dataclass
@@ -488,12 +432,12 @@ class WheelRailSolver:
         self._G, self._nu_c = _combined_material(v.E, v.nu, v.track.rail_E, v.track.rail_nu)
         self._fast = bool(self.options.fast and _jit.AVAILABLE)
         if self._fast:
-            from wheelrail_mj import _creep_fused
             from wheelrail_mj.kernels import announce_compile
+            from wheelrail_mj.layer import creep_fused
 
             # measured on a fresh clone: ~20 s in the first step, a few more where two-point
             # contact first occurs
-            announce_compile([_jit.__file__, _sp.__file__, _creep_fused.__file__],
+            announce_compile([_jit.__file__, _sp.__file__, creep_fused.__file__],
                              "solver kernels", 25)
         self._setup_fast(m)
         self._plan = self._mechanics_plan()
@@ -512,6 +456,15 @@ class WheelRailSolver:
         self.flange_w_fixed = np.asarray(
             [_flange_w(wh, sg) for wh, sg in zip(v.wheels, v.side_sign, strict=True)], dtype=float
         )
+        self._creep_model = _creep.CreepModel(
+            n=self.n, vehicle=v, options=self.options, mechanics=self.mechanics, E=self._E,
+            nu=self._nu, G=self._G, nu_c=self._nu_c, plan=self._plan,
+            fused=self.__dict__.get("_creep_fused"),
+            plan_consts=self.__dict__.get("_plan_consts"),
+            plan_mu=self.__dict__.get("_plan_mu"), mech_out=self.__dict__.get("_mech_out"))
+        self._event_model = _events.event_model(v.names, v.side_sign, self.flange_tip_w)
+        self._force_model = _forces.ForceModel(self.carrier_body, self.wheel_body)
+        self._bind_stages()
         self.reset()
 
     # ------------------------------------------------------------------ state
@@ -521,6 +474,26 @@ class WheelRailSolver:
         path runs either way."""
         self.options.fast = bool(fast)
         self._fast = bool(fast and _jit.AVAILABLE)
+        self._bind_stages()
+
+    def _bind_stages(self) -> None:
+        """Each moved stage's compiled or numpy version (same signature), chosen here once."""
+        fast = self._fast
+        # the packed geometry path where it applies (its buffers are made here, once)
+        self._geometry = self._geometry_fast if fast and self._geo_ready() else self._geometry_numpy
+        self._rows_stage = self._prepare_fast if fast else self._prepare_reference
+        self._derail_events = (_events.derail_events_compiled if fast
+                               else _events.derail_events_numpy)
+        self._contact_forces = (_forces.contact_forces_compiled if fast
+                                else _forces.contact_forces_numpy)
+        self._second_normal = (_forces.second_normal_compiled if fast
+                               else _forces.second_normal_numpy)
+        self._second_friction = (_forces.second_friction_compiled if fast
+                                 else _forces.second_friction_numpy)
+        self._response = _response.response_compiled if fast else _response.response_numpy
+        self._creep_stage = (_creep.creep_terms_compiled
+                             if fast and self._creep_model.plan is not None
+                             else _creep.creep_terms_numpy)
 
     def set_creep_scheme(self, scheme: str) -> None:
         """Switch the creep rows' time discretisation: ``"trapezoidal"`` (default, second
@@ -551,19 +524,11 @@ class WheelRailSolver:
         # linearisation (analysis/stability.py): keep λ_prev (Hertz) and the engaged set fixed
         self.frozen = False
         self._qvel_prev: np.ndarray | None = None
-        self._jump_state: dict | None = None  # contact_jump: what the last step kept
-        self._jump_kick: np.ndarray | None = None
+        self._jumps = _jump.JumpTracker(n, self.wheel_body, JUMP_CORRECTION_MAX_STIFFNESS,
+                                        CREEP_THETA_MIN)  # stage 10: what the last step kept
         # h/τ of each wheel's stiffest creep mode in the last solve (creep_theta's Gershgorin
         # bound x; the jump correction's validity)
         self._creep_stiffness = np.zeros(n)
-
-    def _hertz_load(self) -> np.ndarray:
-        """Normal force (n,) [N] for this step's Hertz ellipse: the previous step's λ (seed
-        §1.3.2; module docstring: the extrapolation 2 λ_{n−1} − λ_{n−2} was measured worse)."""
-        N = self.normal_prev
-        if np.isfinite(N).all():  # every step but the first: no static guess to build
-            return N
-        return np.where(np.isfinite(N), N, self._static_guess())
 
     def _mid_velocity(self, qvel: np.ndarray) -> np.ndarray:
         """``v_n ≈ 1.5 v_{n−1/2} − 0.5 v_{n−3/2}``: the velocity at the step's position time,
@@ -576,9 +541,9 @@ class WheelRailSolver:
         return SECANT_EXTRAPOLATION * qvel + (1.0 - SECANT_EXTRAPOLATION) * prev
 
     # ------------------------------------------------------------------ geometry
-    def _geometry(self, d: mujoco.MjData):
-        if self._fast and self._geo_ready():
-            return self._geometry_fast(d)
+    def _geometry_numpy(self, d: mujoco.MjData):
+        """Track frames, contact search, tread choice and pairing (stages 1–3) by the readable
+        functions; returns (cp, R, origin, x_loc, RG_loc)."""
         v = self.vehicle
         x = np.asarray(d.site_xpos)[self.site_ids]
         RG = np.asarray(d.site_xmat)[self.site_ids].reshape(-1, 3, 3).transpose(0, 2, 1)
@@ -622,7 +587,7 @@ class WheelRailSolver:
         """The packed path's buffers and constants (a dict), or False where it does not apply
         (a geometry object without the packed entry points, or the numpy backend)."""
         geo = self.geometry
-        if not (hasattr(geo, "solve_contact_packed") and hasattr(geo, "_kernel_data")
+        if not (hasattr(geo, "solve_contact_packed") and hasattr(geo, "kernel_data")
                 and getattr(geo, "resolve_backend", lambda _b: "")(None) == "numba"):
             return False
         from wheelrail_mj.kernels import geometry_kernel as gk
@@ -633,11 +598,11 @@ class WheelRailSolver:
         side = np.ascontiguousarray(np.asarray(v.side_sign, dtype=float))
         wf = self.flange_w_fixed
         alignment = getattr(v.track, "alignment", None)
-        return dict(
-            gk=gk, kd=geo._kernel_data(self.surfaces),
+        return PackedGeometry(
+            gk=gk, kd=geo.kernel_data(self.surfaces),
             # the search alternates between two output sets: the previous one is the warm start
-            bufs=[geo._new_packed(n), geo._new_packed(n)],
-            tread=geo._new_packed(n), fl=geo._new_packed(n),
+            bufs=[geo.new_packed(n), geo.new_packed(n)],
+            tread=geo.new_packed(n), fl=geo.new_packed(n),
             side=side, has_wf=np.isfinite(wf), any_wf=bool(np.isfinite(wf).any()),
             bound=np.ascontiguousarray(FLANGE_ZONE_FRACTION * wf * side),
             w_sel=np.zeros(n), bad=np.zeros(n, dtype=np.bool_),
@@ -663,25 +628,25 @@ class WheelRailSolver:
         )
 
     def _geometry_fast(self, d: mujoco.MjData):
-        """:meth:`_geometry` + :meth:`_tread_contact` on the packed arrays of the contact
+        """:meth:`_geometry_numpy` on the packed arrays of the contact
         kernels (one compiled call each for the frames, the local coordinates, the search, the
         tread choice): same equations, no per-step Python objects but the ContactPoint views."""
         g = self._geo
         n = self.n
-        x_site = g["x_site"]
-        np.take(d.site_xpos, g["site_ids"], axis=0, out=x_site)
+        x_site = g.x_site
+        np.take(d.site_xpos, g.site_ids, axis=0, out=x_site)
         origin = np.zeros((n, 3))
         fr_ok = False
         if self._straight:
             origin[:, 0] = x_site[:, 0]
-            R = g["eye"]
+            R = g.eye
             self.s_hint = x_site[:, 0].copy()
         else:
             R = np.empty((n, 3, 3))
-            if g["frames"] is not None and self.s_hint is not None:
+            if g.frames is not None and self.s_hint is not None:
                 s = _extrapolated_hint(self.s_hint, self._s_prev)
-                fr_ok = g["frames"].frames_into(x_site[:, 0].copy(), x_site[:, 1].copy(), s,
-                                                origin, R, g["kap"], g["roll"], g["th"])
+                fr_ok = g.frames.frames_into(x_site[:, 0].copy(), x_site[:, 1].copy(), s,
+                                                origin, R, g.kap, g.roll, g.th)
             if fr_ok:
                 self._s_prev = self.s_hint
                 self.s_hint = s
@@ -693,16 +658,15 @@ class WheelRailSolver:
                 origin = np.asarray(fr.origin)
         x_loc = np.empty((n, 3))
         RG_loc = np.empty((n, 3, 3))
-        _jit.local_coords_kernel(d.site_xpos, d.site_xmat, g["site_ids"], R, origin, x_site,
+        _jit.local_coords_kernel(d.site_xpos, d.site_xmat, g.site_ids, R, origin, x_site,
                                  x_loc, RG_loc)
         self._frame_R = R
         warm = self.warm
-        bufs = g["bufs"]
+        bufs = g.bufs
         out = bufs[1] if warm is not None and warm.candidate_w is bufs[0][1] else bufs[0]
         packed, cw, cg = self.geometry.solve_contact_packed(
             self.surfaces, x_loc, RG_loc, None if warm is None else warm.candidate_w, out=out)
-        gk = g["gk"]
-        if not (packed[:, gk.O_VALID] != 0.0).all():
+        if not (packed[:, O_VALID] != 0.0).all():
             # a minimum the scan's grid missed (next to a fold of the gap): look again, on
             # ContactPoint copies (this step then takes the unpacked path)
             cp = self.geometry.unpack_contact(packed.copy(), cw.copy(), cg.copy())
@@ -715,7 +679,7 @@ class WheelRailSolver:
             cp = self._pair_contacts(cp, x_loc, RG_loc)
             self._packed_now = None
             return cp, R, origin, x_loc, RG_loc
-        if g["any_wf"]:
+        if g.any_wf:
             self._tread_contact_packed(packed, cw, cg, x_loc, RG_loc)
         cp = self._unpacked(packed, cw, cg, out is bufs[1])
         self.warm = cp  # its candidate_w (the search's) is the next warm start
@@ -728,15 +692,17 @@ class WheelRailSolver:
         """geometry.unpack_contact of one of the two search buffers: its views are made once per
         buffer; the two fields unpack_contact copies (n_candidates, valid) are refreshed."""
         g = self._geo
-        key = "cp1" if second else "cp0"
-        cp = g.get(key)
+        cp = g.cp1 if second else g.cp0
         if cp is None or cp.candidate_w is not cw:
-            cp = g[key] = self.geometry.unpack_contact(packed, cw, cg)
+            cp = self.geometry.unpack_contact(packed, cw, cg)
+            if second:
+                g.cp1 = cp
+            else:
+                g.cp0 = cp
             return cp
-        gk = g["gk"]
         # ContactPoint is frozen for its users; these two are this buffer's own derived copies
-        object.__setattr__(cp, "n_candidates", packed[:, gk.O_NCAND].astype(np.intp))
-        object.__setattr__(cp, "valid", packed[:, gk.O_VALID] != 0.0)
+        object.__setattr__(cp, "n_candidates", packed[:, O_NCAND].astype(np.intp))
+        object.__setattr__(cp, "valid", packed[:, O_VALID] != 0.0)
         return cp
 
     def _derail_off_rail(self, d: mujoco.MjData, valid: np.ndarray) -> None:
@@ -753,19 +719,19 @@ class WheelRailSolver:
                            out: tuple) -> np.ndarray:
         """geometry.contact_at (numba) into the preallocated ``out``; returns its packed rows."""
         g = self._geo
-        kd = g["kd"]
-        g["gk"].contact_at_kernel(kd.pairs, kd.WC, kd.RC, x_loc, RG_loc, w, *out)
+        kd = g.kd
+        g.gk.contact_at_kernel(kd.pairs, kd.WC, kd.RC, x_loc, RG_loc, w, *out)
         return out[0]
 
     def _tread_contact_packed(self, packed, cw, cg, x_loc, RG_loc) -> None:
         """:meth:`_tread_contact` in place on the search's packed rows (candidates untouched:
         they stay the warm start)."""
         g = self._geo
-        nbad = _jit.tread_select_kernel(packed, cw, cg, g["has_wf"], g["side"], g["bound"],
-                                        g["w_sel"], g["bad"])
+        nbad = _jit.tread_select_kernel(packed, cw, cg, g.has_wf, g.side, g.bound,
+                                        g.w_sel, g.bad)
         if nbad:
-            bad = g["bad"]
-            fp = self._contact_at_packed(x_loc, RG_loc, g["w_sel"], g["tread"])
+            bad = g.bad
+            fp = self._contact_at_packed(x_loc, RG_loc, g.w_sel, g.tread)
             packed[bad] = fp[bad]
     def _pair_contacts(self, cp: Any, x_loc: np.ndarray, RG_loc: np.ndarray,
                        packed: np.ndarray | None = None) -> Any:
@@ -794,14 +760,14 @@ class WheelRailSolver:
             w2 = np.where(has, pairs.second_w, pairs.main_w)
             if packed is not None:
                 g = self._geo
-                if "pair_bufs" not in g:
-                    g["pair_bufs"] = (self.geometry._new_packed(self.n),
-                                      self.geometry._new_packed(self.n))
-                bm, b2 = g["pair_bufs"]
+                if g.pair_bufs is None:
+                    g.pair_bufs = (self.geometry.new_packed(self.n),
+                                      self.geometry.new_packed(self.n))
+                bm, b2 = g.pair_bufs
                 rows_m = self._contact_at_packed(x_loc, RG_loc, pairs.main_w, bm)
                 self._contact_at_packed(x_loc, RG_loc, w2, b2)
                 f2 = self._pair_unpacked(b2)
-                angle_m = rows_m[:, g["gk"].O_ANGLE]
+                angle_m = rows_m[:, O_ANGLE]
             else:
                 fm = self.geometry.contact_at(self.surfaces, x_loc, RG_loc, pairs.main_w)
                 f2 = self.geometry.contact_at(self.surfaces, x_loc, RG_loc, w2)
@@ -843,13 +809,12 @@ class WheelRailSolver:
         candidate arrays, the same arrays every step): views made once, the two derived copies
         (n_candidates, valid) refreshed, as :meth:`_unpacked`."""
         g = self._geo
-        f2 = g.get("f2")
+        f2 = g.f2
         if f2 is None or f2.candidate_w is not buf[1]:
-            f2 = g["f2"] = self.geometry.unpack_contact(*buf)
+            f2 = g.f2 = self.geometry.unpack_contact(*buf)
             return f2
-        gk = g["gk"]
-        object.__setattr__(f2, "n_candidates", buf[0][:, gk.O_NCAND].astype(np.intp))
-        object.__setattr__(f2, "valid", buf[0][:, gk.O_VALID] != 0.0)
+        object.__setattr__(f2, "n_candidates", buf[0][:, O_NCAND].astype(np.intp))
+        object.__setattr__(f2, "valid", buf[0][:, O_VALID] != 0.0)
         return f2
 
     def _pair_tail_fast(self, pairs: _sc.ContactPairs, angle_m, angle_2, w_least):
@@ -911,7 +876,7 @@ class WheelRailSolver:
         da = np.abs(ang[idx, i1] - ang[idx, i0])
         return bool((far & (da >= 0.8 * _sc.SECOND_CONTACT_MIN_ANGLE)).any())
 
-    def _second_rows(self, m: mujoco.MjModel, d: mujoco.MjData, pre: dict) -> dict | None:
+    def _second_rows(self, m: mujoco.MjModel, d: mujoco.MjData, pre: StepFrame) -> dict | None:
         """The second contacts of this step's pairs: points, normals, gaps and rows.
 
         Returns None, or a dict of arrays over the m paired wheels: ``wheel`` (m,) index,
@@ -925,10 +890,10 @@ class WheelRailSolver:
         has = pairs.has_second
         idx = np.flatnonzero(has)
         fp = self._second_fp  # evaluated by _pair_contacts at this step's pose
-        if (self._fast and self._geo_ready() and "pair_bufs" in self._geo
-                and fp.w.base is self._geo["pair_bufs"][1][0]):  # the packed evaluation
+        if (self._fast and self._geo_ready() and self._geo.pair_bufs is not None
+                and fp.w.base is self._geo.pair_bufs[1][0]):  # the packed evaluation
             return self._second_rows_fast(d, pre, idx)
-        R, origin = pre["R"][idx], pre["origin"][idx]
+        R, origin = pre.R[idx], pre.origin[idx]
         Q_loc = np.asarray(fp.Q)[idx]
         Q = origin[:, :] + np.einsum("nj,nji->ni", Q_loc, R)
         normal = np.einsum("nj,nji->ni", np.asarray(fp.R)[idx, 2, :], R)
@@ -946,7 +911,7 @@ class WheelRailSolver:
         rows = np.zeros((5 * m_, d.qvel.shape[0]))
         _jit.point_rows_kernel(d.cdof, d.subtree_com, *self._tree, body, pts, dirs,
                                np.zeros(5 * m_, dtype=np.bool_), rows, True)
-        qvel = pre["qvel"]
+        qvel = pre.qvel
         J = rows[:m_]
         J_rate = J
         if self._droll is not None:  # the cant ramp's roll rate at the wheel, from _prepare
@@ -958,7 +923,7 @@ class WheelRailSolver:
         return dict(wheel=idx, w=pairs.second_w[idx], Q=Q, normal=normal, gap=gap, J=J,
                     J_rate=J_rate, v_material=v_mat, carrier=carrier, wheel_body=wheel)
 
-    def _second_rows_fast(self, d: mujoco.MjData, pre: dict, idx: np.ndarray) -> dict:
+    def _second_rows_fast(self, d: mujoco.MjData, pre: StepFrame, idx: np.ndarray) -> dict:
         """:meth:`_second_rows` as one compiled call on the packed rows of the second contacts
         (:func:`_solver_jit.second_rows_kernel`, same equations)."""
         m_ = idx.size
@@ -967,11 +932,11 @@ class WheelRailSolver:
         gap, v_mat = np.empty(m_), np.empty((m_, 3))
         J, J_rate = np.empty((m_, nv)), np.empty((m_, nv))
         droll = self._droll
-        fp = self._geo["pair_bufs"][1][0]
+        fp = self._geo.pair_bufs[1][0]
         rate = _jit.second_rows_kernel(
-            fp, idx, pre["R"], pre["origin"], self.carrier_body, self.wheel_body,
-            self._geo["x_site"], self._frame_R, d.cdof, d.subtree_com, *self._tree,
-            pre["qvel"], self._no_droll if droll is None else droll, droll is not None, Q,
+            fp, idx, pre.R, pre.origin, self.carrier_body, self.wheel_body,
+            self._geo.x_site, self._frame_R, d.cdof, d.subtree_com, *self._tree,
+            pre.qvel, self._no_droll if droll is None else droll, droll is not None, Q,
             normal, gap, J, J_rate, v_mat)
         return dict(wheel=idx, w=self._pairs.second_w[idx], Q=Q, normal=normal, gap=gap, J=J,
                     J_rate=J_rate if rate else J, v_material=v_mat,
@@ -1174,7 +1139,10 @@ class WheelRailSolver:
                       np.asarray(m.body_parentid, dtype=np.int64),
                       np.asarray(m.dof_parentid, dtype=np.int64))
         self._xfrc = None
-        self._geo: Any = None  # the packed geometry path's buffers (_geo_setup, first use)
+        # the packed geometry path's buffers (_geo_setup, first use; False: the path does not
+        # apply)
+        self._geo: PackedGeometry | bool | None = None
+        self._step_frame = StepFrame()  # the step's geometry, rows and creep terms
         self._packed_now: tuple | None = None
         self._vmap_cache: tuple | None = None
         self._sparse = bool(mujoco.mj_isSparse(m))
@@ -1239,9 +1207,9 @@ class WheelRailSolver:
         self._plan_mu = np.ascontiguousarray(np.atleast_1d(np.asarray(self.vehicle.mu,
                                                                       dtype=float)))
         try:  # the creep terms as one compiled call (needs what the plan needs: numba)
-            from wheelrail_mj import _creep_fused
+            from wheelrail_mj.layer import creep_fused
 
-            self._creep_fused = _creep_fused  # the module: its kernel looked up per call
+            self._creep_fused = creep_fused  # the module: its kernel looked up per call
             self._plan_consts = (plan.krr, plan.par, plan.htab, plan.ktab, plan.grid)
         except ImportError:  # pragma: no cover - the plan's separate calls
             self._creep_fused = None
@@ -1255,12 +1223,16 @@ class WheelRailSolver:
                                body, point, dirs, rot, out, False)
         return out
 
-    def _prepare(self, m: mujoco.MjModel, d: mujoco.MjData):
-        """Geometry, rows, explicit creepages and creep coefficients of all wheels."""
+    def _prepare(self, m: mujoco.MjModel, d: mujoco.MjData) -> StepFrame:
+        """Geometry, rows, explicit creepages and creep coefficients of all wheels (stages 1–5)
+        into the step frame; each stage's version bound in :meth:`_bind_stages`."""
         self._droll: np.ndarray | None = None  # dφ/ds at each wheel (n,), set where evaluated
         cp, R, origin, x_loc, RG_loc = self._geometry(d)
-        if self._fast:
-            return self._prepare_fast(m, d, cp, R, origin, x_loc, RG_loc)
+        return self._rows_stage(m, d, cp, R, origin, x_loc, RG_loc)
+
+    def _prepare_reference(self, m: mujoco.MjModel, d: mujoco.MjData, cp, R, origin, x_loc,
+                           RG_loc) -> StepFrame:
+        """The rows (stage 4) by the readable functions (``mj_jacBodyCom`` per body)."""
         Qw = origin + self._to_world_vec(R, np.asarray(cp.Q))
         Pw = origin + self._to_world_vec(R, np.asarray(cp.P))
         Tw = self._to_world_vec(R, np.asarray(cp.T))
@@ -1288,12 +1260,14 @@ class WheelRailSolver:
         vG = point_rows(jpc, jrc, x_site - xipos[self.carrier_body], R1w[:, None, :])[:, 0] @ qv
         vQ = np.einsum("nkv,v->nk", Jt, qv)
         omega3 = Jsp @ qv
-        out = dict(
-            cp=cp, R=R, origin=origin, x_loc=x_loc, RG_loc=RG_loc, Qw=Qw, Pw=Pw, Tw=Tw, nw=nw,
-            Jn=Jn, Jn_rate=Jn_rate, cos_a=cos_a, Jc=Jc, rc=rc, rw=rw, jpw=jpw, jrw=jrw,
-            jpc=jpc, jrc=jrc, qvel=qvel,
-        )
-        return self._creep_terms(out, vQ, omega3, vG)
+        out = self._step_frame
+        _frame_geometry(out, cp, R, origin, x_loc, RG_loc, Qw, Pw, Tw, nw)
+        out.Jn, out.Jn_rate, out.cos_a, out.Jc, out.qvel, out.Jc_qvel = (
+            Jn, Jn_rate, cos_a, Jc, qvel, None)
+        out.rc, out.rw, out.jpc, out.jrc, out.jpw, out.jrw = rc, rw, jpc, jrc, jpw, jrw
+        out.vQ_mid, out.omega3_mid, out.vG_mid, out.creep_world = vQ, omega3, vG, None
+        self._creep_stage(self._creep_model, out, self.normal_prev)
+        return out
 
     def _prepare_fast(self, m, d, cp, R, origin, x_loc, RG_loc):
         """:meth:`_prepare` with all rows from one compiled call (:mod:`_solver_jit`)."""
@@ -1318,7 +1292,7 @@ class WheelRailSolver:
         omega = np.empty((n, 3))
         curv = np.empty((3, n))
         # x_site: the wheel centres G gathered by _geometry_fast this step
-        _jit.prepare_rows_kernel(packed, R, origin, g["x_site"], self._frame_R, d.cdof,
+        _jit.prepare_rows_kernel(packed, R, origin, g.x_site, self._frame_R, d.cdof,
                                  d.subtree_com, self._tree[0], self._row_body, self._row_rot,
                                  qvel, qv, Qw, Pw, Tw, Rw, cos_a, self._row_pt, self._row_dir,
                                  self._rows, vel, vel_mid, v_mat, omega, curv,
@@ -1328,8 +1302,8 @@ class WheelRailSolver:
         Jn = rows[:n]
         Jc = rows[n: 4 * n].reshape(n, 3, -1)
         Jn_rate = Jn
-        if not (self._straight or g["const_roll"]):
-            s2, roll2 = g["s2"], g["roll2"]
+        if not (self._straight or g.const_roll):
+            s2, roll2 = g.s2, g.roll2
             s = self.s_hint
             np.add(s, FRAME_RATE_DS, out=s2[:n])
             np.subtract(s, FRAME_RATE_DS, out=s2[n:])
@@ -1342,13 +1316,16 @@ class WheelRailSolver:
                 dh_ds = -droll * (Q_loc[:, 1] + cp.tan_alpha * Q_loc[:, 2])
                 Jn_rate = Jn + (dh_ds * cos_a)[:, None] * rows[5 * n:]
         # (the lever arms Q − xipos are formed in apply_contact_kernel)
-        out = dict(
-            cp=cp, R=R, origin=origin, x_loc=x_loc, RG_loc=RG_loc, Qw=Qw, Pw=Pw, Tw=Tw, nw=nw,
-            Jn=Jn, Jn_rate=Jn_rate, cos_a=cos_a, Jc=Jc, qvel=qvel, Jc_qvel=vel[n: 4 * n],
-        )
+        out = self._step_frame
+        _frame_geometry(out, cp, R, origin, x_loc, RG_loc, Qw, Pw, Tw, nw)
+        out.Jn, out.Jn_rate, out.cos_a, out.Jc, out.qvel, out.Jc_qvel = (
+            Jn, Jn_rate, cos_a, Jc, qvel, vel[n: 4 * n])
+        out.rc = out.rw = out.jpc = out.jrc = out.jpw = out.jrw = None
         vc = vel_mid[n: 4 * n].reshape(n, 3)
-        return self._creep_terms(out, vc[:, :2], vc[:, 2], vel_mid[4 * n:],
-                                 world=(v_mat, omega, curv))
+        out.vQ_mid, out.omega3_mid, out.vG_mid = vc[:, :2], vc[:, 2], vel_mid[4 * n:]
+        out.creep_world = (v_mat, omega, curv)
+        self._creep_stage(self._creep_model, out, self.normal_prev)
+        return out
 
     def _prepare_fast_numpy(self, m, d, cp, R, origin, x_loc, RG_loc):
         """:meth:`_prepare_fast` where the packed geometry path does not apply (a custom
@@ -1390,98 +1367,15 @@ class WheelRailSolver:
         qv = self._mid_velocity(qvel)
         vel_mid = vel if qv is qvel else rows[: 5 * n] @ qv
         vc = vel_mid[n: 4 * n].reshape(n, 3)
-        out = dict(
-            cp=cp, R=R, origin=origin, x_loc=x_loc, RG_loc=RG_loc, Qw=Qw, Pw=Pw, Tw=Tw, nw=nw,
-            Jn=Jn, Jn_rate=Jn_rate, cos_a=cos_a, Jc=Jc, rc=Qw - xipos[self.carrier_body],
-            rw=Qw - xipos[self.wheel_body], qvel=qvel, Jc_qvel=vel[n: 4 * n],
-        )
-        return self._creep_terms(out, vc[:, :2], vc[:, 2], vel_mid[4 * n:])
-
-    def _creep_terms(self, out: dict, vQ: np.ndarray, omega3: np.ndarray, vG: np.ndarray,
-                     world: tuple | None = None):
-        """Explicit creepages (1.27–1.29), the Hertz ellipse of the previous λ and the creep
-        coefficients (1.30) with the secant saturation; added to the step's dict ``out``."""
-        v = self.vehicle
-        cp, Tw = out["cp"], out["Tw"]
-        if self._fast and self._plan is not None:
-            return self._creep_terms_fused(out, vQ, omega3, vG, world)
-        cr = self.mechanics.creepages(_stack_vq(vQ, Tw), _omega_vec(omega3, Tw), Tw, vG)
-        xi = np.stack([cr.xi_x, cr.xi_y, cr.xi_sp], axis=1)
-        speed = np.asarray(cr.speed)
-        # Hertz ellipse with the previous step's normal force (seed §1.3.2)
-        N_prev = self._hertz_load()
-        N_h = np.maximum(N_prev, _MIN_NORMAL_FOR_HERTZ)
-        hz = self.mechanics.hertz_contact(
-            N_h, cp.curvature_wheel_rolling, cp.curvature_wheel_lateral,
-            cp.curvature_rail_lateral, E_wheel=self._E, nu_wheel=self._nu,
-            E_rail=v.track.rail_E, nu_rail=v.track.rail_nu,
-        )
-        G_shear = self._G
-        nu_c = self._nu_c
-        cf = self.mechanics.creep_forces(
-            xi[:, 0], xi[:, 1], xi[:, 2], N_h, hz.a, hz.b, G=G_shear, nu=nu_c,
-            mu=v.mu, law=self.options.creep_law,
-        )
-        C = np.zeros((self.n, 3, 3))
-        C[:, 0, 0] = cf.k11
-        C[:, 1, 1] = cf.k22
-        C[:, 1, 2] = cf.k23
-        C[:, 2, 1] = -cf.k23
-        C[:, 2, 2] = cf.k33
-        eps = np.asarray(cf.saturation, dtype=float)
-        kal = np.stack([cf.k11, cf.k22, cf.k23, cf.k33], axis=1)
-        out.update(kalker=kal, xi=xi, speed=speed, C=C, eps=eps, hz=hz)
-        return out
-
-    def _creep_terms_fused(self, out: dict, vQ: np.ndarray, omega3: np.ndarray,
-                           vG: np.ndarray, world: tuple | None = None) -> dict:
-        """:meth:`_creep_terms` as one call of helper G's fused mechanics kernel
-        (:func:`wheelrail_mj.kernels.mechanics.mechanics_plan`: creepages 1.27–1.29, Hertz and
-        the creep law's coefficients and saturation, same equations)."""
-        cp, Tw = out["cp"], out["Tw"]
-        n = self.n
-        fused = self.__dict__.get("_creep_fused")
-        if world is not None and fused is not None:
-            # one compiled call (_creep_fused); the separate calls below where it declines
-            v_mat, omega, curv = world
-            krr, par, htab, ktab, grid = self._plan_consts
-            C = np.empty((n, 3, 3))
-            kal = np.empty((n, 4))
-            xi = np.empty((n, 3))
-            speed = np.empty(n)
-            eps = np.empty(n)
-            semi = np.empty((n, 2))
-            code = fused.creep_fused_kernel(
-                v_mat, omega, Tw, vG, self.normal_prev, _MIN_NORMAL_FOR_HERTZ, curv[0], curv[1],
-                curv[2], krr, self._plan_mu, par, htab, ktab, grid, self._mech_out, C, kal, xi,
-                speed, eps, semi[:, 0], semi[:, 1])
-            if code == 0:
-                out.update(kalker=kal, xi=xi, speed=speed, C=C, eps=eps,
-                           hz=_Ellipse(semi[:, 0], semi[:, 1]), semi_axes=semi)
-                return out
-        N_prev = self._hertz_load()
-        N_h = np.maximum(N_prev, _MIN_NORMAL_FOR_HERTZ)
-        if world is None:
-            v_mat = np.empty((n, 3))
-            omega = np.empty((n, 3))
-            _jit.creep_inputs_kernel(vQ, omega3, Tw, v_mat, omega)
-            kwr = np.ascontiguousarray(cp.curvature_wheel_rolling, dtype=float)
-            kwl = np.ascontiguousarray(cp.curvature_wheel_lateral, dtype=float)
-            krl = np.ascontiguousarray(cp.curvature_rail_lateral, dtype=float)
-        else:  # (v_Q without its normal part, ω's T3 part) (n, 3) world and the curvatures
-            v_mat, omega, curv = world
-            kwr, kwl, krl = curv
-        mo = self._plan(v_mat, omega, Tw, np.ascontiguousarray(vG, dtype=float), N_h, kwr, kwl,
-                        krl, self._plan_mu, self._mech_out)
-        C = np.empty((n, 3, 3))
-        kal = np.empty((n, 4))
-        xi = np.empty((n, 3))
-        speed = np.empty(n)
-        eps = np.empty(n)
-        semi = np.empty((n, 2))  # Hertz a, b: the record's semi_axes, the ellipse's views
-        _jit.creep_outputs_kernel(mo, C, kal, xi, speed, eps, semi[:, 0], semi[:, 1])
-        out.update(kalker=kal, xi=xi, speed=speed, C=C, eps=eps,
-                   hz=_Ellipse(semi[:, 0], semi[:, 1]), semi_axes=semi)
+        out = self._step_frame
+        _frame_geometry(out, cp, R, origin, x_loc, RG_loc, Qw, Pw, Tw, nw)
+        out.Jn, out.Jn_rate, out.cos_a, out.Jc, out.qvel, out.Jc_qvel = (
+            Jn, Jn_rate, cos_a, Jc, qvel, vel[n: 4 * n])
+        out.rc, out.rw = Qw - xipos[self.carrier_body], Qw - xipos[self.wheel_body]
+        out.jpc = out.jrc = out.jpw = out.jrw = None
+        out.vQ_mid, out.omega3_mid, out.vG_mid = vc[:, :2], vc[:, 2], vel_mid[4 * n:]
+        out.creep_world = None
+        self._creep_stage(self._creep_model, out, self.normal_prev)
         return out
 
     def _frame_rate_rows(self, m, d, cp, jpc, jrc, xipos, cos_a) -> np.ndarray:
@@ -1515,55 +1409,27 @@ class WheelRailSolver:
             c = self._vmap_cache = (key, velocity_map_used(m))
         return c[1]
 
-    def _static_guess(self) -> np.ndarray:
-        """Weight per wheel (N): total mass × g / n, the Hertz seed of the very first step."""
-        m = self.vehicle.model
-        g = float(np.linalg.norm(m.opt.gravity))
-        return np.full(self.n, float(np.sum(m.body_mass)) * g / max(self.n, 1))
-
     def _a0_and_maps(self, m: mujoco.MjModel, d: mujoco.MjData, h: float,
                      injected_from: int | None = None):
-        """MuJoCo's acceleration without this layer's forces, H and the velocity map.
-
-        ``injected_from``: the contact mode's first injected contact; those MuJoCo's solve
-        leaves without force are marked satisfied before H is formed (MuJoCo's soft contact
-        counts a row at a positive distance as quadratic while it carries nothing: left in H it
-        would hold the creep solve at a point not touching; mj_step2 sets its own states)."""
-        mujoco.mj_fwdActuation(m, d)
-        mujoco.mj_fwdAcceleration(m, d)
-        # only equality rows: MuJoCo's solve is one exact Newton step on a quadratic; the sparse
-        # solve computes that a0 itself (solve_a0) and the step ends with mj_Euler
-        self._solve_a0 = bool(self._fast and self.sparse_solve and self.euler_shortcut
-                              and d.nefc == d.ne)
-        if self._solve_a0:
-            return np.array(d.qacc_smooth), self._Mbuf, self._velocity_map_used(m)
-        mujoco.mj_fwdConstraint(m, d)
-        if injected_from is not None:
-            for k in range(injected_from, d.ncon):  # a few contacts: C-struct access per item
-                adr = d.contact[k].efc_address
-                if adr >= 0 and d.efc_force[adr] <= 0.0:
-                    d.efc_state[adr] = _SATISFIED
-        a0 = np.array(d.qacc)
-        if self._fast:
-            # H is assembled inside the kernel from MuJoCo's sparse rows; P is a flag here
-            if not self.sparse_solve:  # the sparse solve reads MuJoCo's qLD and M
-                mujoco.mj_fullM(m, d, self._Mbuf)
-            return a0, self._Mbuf, self._velocity_map_used(m)
-        H = constrained_hessian(m, d)
-        P = velocity_map(m, d, _full_M(m, d), h)
+        """MuJoCo's acceleration without this layer's forces, H and the velocity map (stage 7,
+        :mod:`wheelrail_mj.layer.response`)."""
+        a0, H, P, self._solve_a0 = self._response(m, d, h, injected_from, self.sparse_solve,
+                                                  self.euler_shortcut, self._Mbuf,
+                                                  self._velocity_map_used)
         return a0, H, P
 
-    def _flange(self, d: mujoco.MjData, pre: dict) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    def _flange(self, d: mujoco.MjData, pre: StepFrame
+                ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Flange (second-contact) forces of §1.4.3, explicit. Returns force (n,3) world,
         normal force (n,), the flange point's w (n,) (NaN: none)."""
         n = self.n
-        if self._fast and self._geo_ready() and self._geo["fl_fused"]:
+        if self._fast and self._geo_ready() and self._geo.fl_fused:
             res = self._flange_fast(d, pre)
             if res is not None:
                 return res
         F = np.zeros((n, 3))
         FN = np.zeros(n)
-        cp = pre["cp"]
+        cp = pre.cp
         # only the annotated fixed flange point (module docstring, "Flange contact"): a second
         # gap minimum of the search is never deeper than the main contact, which is the global
         # minimum held at h1 = 0
@@ -1572,19 +1438,19 @@ class WheelRailSolver:
         if not (self.options.flange and has.any()):
             return F, FN, np.full(n, np.nan)
         fp = self.geometry.contact_at(
-            self.surfaces, pre["x_loc"], pre["RG_loc"], np.where(has, wf, np.asarray(cp.w))
+            self.surfaces, pre.x_loc, pre.RG_loc, np.where(has, wf, np.asarray(cp.w))
         )
-        R = pre["R"]
+        R = pre.R
         nf = self._to_world_vec(R, np.asarray(fp.R)[:, 2, :])
         cosa = 1.0 / np.sqrt(1.0 + np.asarray(fp.tan_alpha) ** 2)
         # gap h1 is vertical; its normal distance is h1 cos α
         pen = np.where(has, -np.asarray(fp.gap) * cosa, 0.0)
-        Qf = pre["origin"] + self._to_world_vec(R, np.asarray(fp.Q))
+        Qf = pre.origin + self._to_world_vec(R, np.asarray(fp.Q))
         xipos = np.asarray(d.xipos)
         if self._fast:
             pts = np.concatenate([np.repeat(Qf, 3, axis=0), np.repeat(Qf, 3, axis=0)])
             vel = self._point_rows_fast(d, self._fl_body, pts, self._fl_dir, self._fl_rot,
-                                        self._fl_rows) @ pre["qvel"]
+                                        self._fl_rows) @ pre.qvel
             v_mat = vel[: 3 * n].reshape(n, 3)
             v_frz = vel[3 * n:].reshape(n, 3)
         else:
@@ -1601,45 +1467,45 @@ class WheelRailSolver:
         self._flange_apply = (Qf, on)
         return F, FN, np.where(on, wf, np.nan)
 
-    def _flange_fast(self, d: mujoco.MjData, pre: dict):
+    def _flange_fast(self, d: mujoco.MjData, pre: StepFrame):
         """:meth:`_flange` + :meth:`_apply_flange` as two compiled calls (the contact at the
         flange circles, then :func:`_solver_jit.flange_kernel`: the flange law of
         mechanics.flange, the point velocities from ``cvel``, the ``xfrc_applied``). None where
         an input is not finite (the numpy path then raises flange_force's message)."""
         n = self.n
         g = self._geo
-        if not (self.options.flange and g["any_wf"]):
+        if not (self.options.flange and g.any_wf):
             return np.zeros((n, 3)), np.zeros(n), np.full(n, np.nan)
-        w_fl = g["w_fl"]  # the fixed flange circle, else the contact's (no flange point)
-        np.copyto(w_fl, pre["cp"].w, where=~g["has_wf"])
-        fp = self._contact_at_packed(pre["x_loc"], pre["RG_loc"], w_fl, g["fl"])
+        w_fl = g.w_fl  # the fixed flange circle, else the contact's (no flange point)
+        np.copyto(w_fl, pre.cp.w, where=~g.has_wf)
+        fp = self._contact_at_packed(pre.x_loc, pre.RG_loc, w_fl, g.fl)
         F = np.empty((n, 3))
         FN = np.empty(n)
         wf = np.empty(n)
         Qf = np.empty((n, 3))
         tr = self.vehicle.track
-        ok = _jit.flange_kernel(fp, pre["R"], pre["origin"], g["has_wf"], self.flange_w_fixed,
-                                d.xipos, d.cvel, d.subtree_com, g["rootid"], self.wheel_body,
+        ok = _jit.flange_kernel(fp, pre.R, pre.origin, g.has_wf, self.flange_w_fixed,
+                                d.xipos, d.cvel, d.subtree_com, g.rootid, self.wheel_body,
                                 self.carrier_body, float(tr.rail_lateral_stiffness),
-                                float(tr.rail_lateral_damping), g["mu"], g["v_reg"],
+                                float(tr.rail_lateral_damping), g.mu, g.v_reg,
                                 d.xfrc_applied, F, FN, wf, Qf)
         if not ok:
             return None
         self._flange_apply = None  # applied by the kernel
         return F, FN, wf
 
-    def _flange_velocities(self, pre: dict, Qf: np.ndarray, xipos: np.ndarray):
+    def _flange_velocities(self, pre: StepFrame, Qf: np.ndarray, xipos: np.ndarray):
         """Velocities (n, 3) of the material and frozen wheel points at the flange point."""
         n = self.n
         rw = Qf - xipos[self.wheel_body]
         rc = Qf - xipos[self.carrier_body]
-        v_mat = np.einsum("nkv,v->nk", point_rows(pre["jpw"], pre["jrw"], rw, np.eye(3)[None]
-                                                  .repeat(n, 0)), pre["qvel"])
-        v_frz = np.einsum("nkv,v->nk", point_rows(pre["jpc"], pre["jrc"], rc, np.eye(3)[None]
-                                                  .repeat(n, 0)), pre["qvel"])
+        v_mat = np.einsum("nkv,v->nk", point_rows(pre.jpw, pre.jrw, rw, np.eye(3)[None]
+                                                  .repeat(n, 0)), pre.qvel)
+        v_frz = np.einsum("nkv,v->nk", point_rows(pre.jpc, pre.jrc, rc, np.eye(3)[None]
+                                                  .repeat(n, 0)), pre.qvel)
         return v_mat, v_frz
 
-    def _solve_system(self, pre: dict, a0, H, P, h: float, engaged: np.ndarray,
+    def _solve_system(self, pre: StepFrame, a0, H, P, h: float, engaged: np.ndarray,
                       qvel: np.ndarray, fixed_normal: np.ndarray | None = None,
                       extra: tuple | None = None):
         """Solve for λ (engaged wheels) and F of all wheels.
@@ -1653,14 +1519,14 @@ class WheelRailSolver:
                                            extra)
         n = self.n
         nv = qvel.shape[0]
-        Jn, Jc = pre["Jn"], pre["Jc"]
+        Jn, Jc = pre.Jn, pre.Jc
         cont = engaged if fixed_normal is None else np.zeros(n, dtype=bool)
         idx_n = np.flatnonzero(cont)
         Jx = np.zeros((0, nv)) if extra is None else extra[0]
         Jxr = np.zeros((0, nv)) if extra is None else extra[1]
         gx = np.zeros(0) if extra is None else extra[2]
         Jall = np.concatenate([Jn[idx_n], Jx, Jc.reshape(3 * n, nv)], axis=0)  # (k, nv) forces
-        Jrow = np.concatenate([pre["Jn_rate"][idx_n], Jxr, Jc.reshape(3 * n, nv)], axis=0)
+        Jrow = np.concatenate([pre.Jn_rate[idx_n], Jxr, Jc.reshape(3 * n, nv)], axis=0)
         Y = np.linalg.solve(H, Jall.T)  # H⁻¹ Jᵀ (nv, k)
         if P is not None:
             Y = P @ Y
@@ -1672,8 +1538,8 @@ class WheelRailSolver:
         kn = idx_n.size + gx.size
         # creep gain E_i = ε_i C_i / V_i, zero for wheels off their rail or creep disabled
         in_contact = engaged if fixed_normal is None else fixed_normal > 0
-        gain = np.where(in_contact & self.options.creep, pre["eps"] / pre["speed"], 0.0)
-        E = pre["C"] * gain[:, None, None]  # (n,3,3)
+        gain = np.where(in_contact & self.options.creep, pre.eps / pre.speed, 0.0)
+        E = pre.C * gain[:, None, None]  # (n,3,3)
         Ebd = np.zeros((3 * n, 3 * n))
         for_i = np.arange(n)
         rows = (3 * for_i[:, None, None] + np.arange(3)[None, :, None])
@@ -1686,7 +1552,7 @@ class WheelRailSolver:
         if kn:
             A[:kn] = JG[:kn]
             # h1 is vertical; the rows are normal-distance rates: the normal gap is h1 cos α
-            gap = np.concatenate([(np.asarray(pre["cp"].gap) * pre["cos_a"])[idx_n], gx])
+            gap = np.concatenate([(np.asarray(pre.cp.gap) * pre.cos_a)[idx_n], gx])
             b[:kn] = -self.options.beta * gap / h - Jv[:kn]
         if self.options.implicit_creep:
             # θ-method on the creep rows (module docstring): F = −E J_t (θ v⁺ + (1 − θ) v)
@@ -1722,13 +1588,13 @@ class WheelRailSolver:
                 np.concatenate([np.arange(idx_n.size), self._no_rate[idx_n.size:]]))
         return ix
 
-    def _solve_system_fast(self, pre: dict, a0, M, use_damping, h: float, engaged: np.ndarray,
+    def _solve_system_fast(self, pre: StepFrame, a0, M, use_damping, h: float, engaged: np.ndarray,
                            qvel: np.ndarray, fixed_normal: np.ndarray | None = None,
                            extra: tuple | None = None):
         """:meth:`_solve_system` as one compiled call (H assembled from MuJoCo's sparse rows)."""
         n = self.n
         d = self._data
-        Jn, Jc = pre["Jn"], pre["Jc"]
+        Jn, Jc = pre.Jn, pre.Jc
         nv = qvel.shape[0]
         cont = engaged if fixed_normal is None else np.zeros(n, dtype=bool)
         in_contact = engaged if fixed_normal is None else fixed_normal > 0
@@ -1740,8 +1606,8 @@ class WheelRailSolver:
         b_normal = np.empty(kn)
         # E = ε C / V (zero off contact), b = −β g / h: one compiled call
         _jit.solve_inputs_kernel(np.ascontiguousarray(in_contact), bool(self.options.creep),
-                                 pre["eps"], pre["speed"], pre["C"], pre["cp"].gap,
-                                 pre["cos_a"], idx_n, _NO_GAP if extra is None else extra[2],
+                                 pre.eps, pre.speed, pre.C, pre.cp.gap,
+                                 pre.cos_a, idx_n, _NO_GAP if extra is None else extra[2],
                                  float(self.options.beta), float(h), E, b_normal)
         nefc = d.nefc
         if self.sparse_solve:
@@ -1752,7 +1618,7 @@ class WheelRailSolver:
             # rows by index into the (6n, nv) row buffer (no copies: linear in the train)
             f_idx = ix[2]
             f_src = self._rows
-            r_src = pre["Jn_rate"]
+            r_src = pre.Jn_rate
             r_idx = self._no_rate if r_src is Jn else ix[3]
             if r_src is not Jn:
                 r_src = np.ascontiguousarray(r_src[idx_n])
@@ -1775,7 +1641,7 @@ class WheelRailSolver:
                 d.efc_D, d.efc_state, _QUADRATIC, self._damping, bool(use_damping), float(h),
                 a0, qvel, f_src, f_idx, r_src, r_idx[: f_idx.size], row_body,
                 *self._chains, kn, b_normal, E,
-                bool(self.options.implicit_creep), pre["Jc_qvel"], self._theta_min, short,
+                bool(self.options.implicit_creep), pre.Jc_qvel, self._theta_min, short,
                 d.efc_force, self._solve_a0, d.qacc_smooth, d.efc_aref, self._creep_stiffness)
             if self._solve_a0:
                 d.efc_state[:nefc] = _QUADRATIC
@@ -1787,18 +1653,18 @@ class WheelRailSolver:
         Jx = np.zeros((0, nv)) if extra is None else extra[0]
         Jxr = np.zeros((0, nv)) if extra is None else extra[1]
         Jall = np.concatenate([Jn[idx_n], Jx, Jc2], axis=0)
-        Jrow = np.concatenate([pre["Jn_rate"][idx_n], Jxr, Jc2], axis=0)
+        Jrow = np.concatenate([pre.Jn_rate[idx_n], Jxr, Jc2], axis=0)
         sol = _jit.solve_system_kernel(
             M.copy(), nefc, self._sparse, d.efc_J_rownnz, d.efc_J_rowadr, d.efc_J_colind,
             d.efc_J, d.efc_D, d.efc_state, _QUADRATIC, self._damping, bool(use_damping),
             float(h), a0, qvel, Jall, Jrow, kn, b_normal, E,
-            bool(self.options.implicit_creep), pre["Jc_qvel"], self._theta_min,
+            bool(self.options.implicit_creep), pre.Jc_qvel, self._theta_min,
             self._creep_stiffness)
         lam = np.zeros(n)
         lam[idx_n] = sol[: idx_n.size]
         return lam, sol[kn:].reshape(n, 3), sol[idx_n.size: kn]
 
-    def _solve_common_fast(self, pre: dict, a0, use_damping, h: float, act: np.ndarray):
+    def _solve_common_fast(self, pre: StepFrame, a0, use_damping, h: float, act: np.ndarray):
         """:meth:`_solve_system_fast` of the common step (main rows ``act`` only, no fixed
         normal forces, no second contacts, the sparse solve) as one compiled call
         (:func:`_solver_sparse.solve_common`). Returns (λ (n,), F (n, 3), whether a row of
@@ -1807,8 +1673,8 @@ class WheelRailSolver:
         d = self._data
         ix = self._solve_indices(act)
         idx_n, row_body, f_idx, r_idx = ix
-        Jn = pre["Jn"]
-        r_src = pre["Jn_rate"]
+        Jn = pre.Jn
+        r_src = pre.Jn_rate
         if r_src is Jn:
             r_idx = self._no_rate
         else:
@@ -1820,14 +1686,14 @@ class WheelRailSolver:
         F = np.empty((n, 3))
         opt = self.options
         dq, negative = _sp.solve_common(
-            act, bool(opt.creep), pre["eps"], pre["speed"], pre["C"], pre["cp"].gap,
-            pre["cos_a"], idx_n, float(opt.beta),
+            act, bool(opt.creep), pre.eps, pre.speed, pre.C, pre.cp.gap,
+            pre.cos_a, idx_n, float(opt.beta),
             d.qLD, d.qLDiagInv, d.M, rownnz, rowadr, colind, dofpar, doftree, ntree,
             d.nefc, self._sparse, d.efc_J_rownnz, d.efc_J_rowadr, d.efc_J_colind, d.efc_J,
             d.efc_D, d.efc_state, _QUADRATIC, self._damping,
-            bool(use_damping), float(h), a0, pre["qvel"], self._rows,
+            bool(use_damping), float(h), a0, pre.qvel, self._rows,
             f_idx, r_src, r_idx[: f_idx.size], row_body, *self._chains,
-            bool(opt.implicit_creep), pre["Jc_qvel"], self._theta_min, short, d.efc_force,
+            bool(opt.implicit_creep), pre.Jc_qvel, self._theta_min, short, d.efc_force,
             self._solve_a0, d.qacc_smooth, d.efc_aref, self._creep_stiffness, lam, F)
         self._qacc_next = (dq if self._solve_a0 else a0 + dq) if short else None
         return lam, F, negative
@@ -1836,7 +1702,7 @@ class WheelRailSolver:
         h = m.opt.timestep
         self._flange_apply = None
         pre = self._prepare(m, d)
-        cp = pre["cp"]
+        cp = pre.cp
         gap = np.asarray(cp.gap)
         sec = self._second_rows(m, d, pre)
         (Ff, FNf, wf), ft2, (a0, H, P), (lam, F, active, lam2, active2) = self._joint_solve(
@@ -1853,8 +1719,8 @@ class WheelRailSolver:
             # keep the wheel's (tension) solution for this last step and end the run
             active = active | lifting
             d.efc_force[: d.nefc] = self._efc_force0
-            extra = None if sec is None else self._extra_rows(sec, active2)
-            lam, F, lam2_a = self._solve_system(pre, a0, H, P, h, active, pre["qvel"],
+            extra = None if sec is None else _selection.extra_rows(sec, active2)
+            lam, F, lam2_a = self._solve_system(pre, a0, H, P, h, active, pre.qvel,
                                                 extra=extra)
             if sec is not None:
                 lam2 = np.zeros(sec["wheel"].size)
@@ -1862,12 +1728,8 @@ class WheelRailSolver:
             touching |= lifting
             self.stop_requested = True
         if any_lift or (touching != was).any():  # the common step: nothing lifts or lands
-            for i in np.flatnonzero(lifting):
-                self.events.append(LiftEvent(d.time, int(i), self.vehicle.names[i], "lift",
-                                             float(self._lift_lambda[i])))
-            for i in np.flatnonzero(touching & ~was):
-                self.events.append(LiftEvent(d.time, int(i), self.vehicle.names[i],
-                                             "reengage", float(gap[i])))
+            self.events += _events.contact_events(self.vehicle.names, d.time, lifting,
+                                                  touching & ~was, self._lift_lambda, gap)
         self.engaged = active
         self.in_contact = touching
         w_check = np.asarray(cp.w)
@@ -1876,147 +1738,67 @@ class WheelRailSolver:
             w_check = w_check.copy()
             w_check[sec["wheel"][active2]] = sec["w"][active2]
         self._check_derail(d, gap, w_check)
-        self._apply(d, pre, lam, F)
+        Ff, FNf, wf = self._solved_forces(d, pre, lam, F, sec, lam2, ft2, Ff, FNf, wf)
         # λ of the carrying rows: the jump tracking's reference and the next Hertz load (one
         # array, neither writes into it)
         lam_on = np.where(active, lam, 0.0)
         self._track_jumps(d, pre, lam_on, sec)
-        Ff, FNf, wf = self._apply_second(d, sec, lam2, ft2, Ff, FNf, wf)
         if not self.frozen:
             self.normal_prev = lam_on
         return self._record(pre, lam, F, Ff, FNf, wf, lifting, gap)
 
-    def _joint_solve(self, m: mujoco.MjModel, d: mujoco.MjData, pre: dict, sec: dict | None,
+    def _joint_solve(self, m: mujoco.MjModel, d: mujoco.MjData, pre: StepFrame, sec: dict | None,
                      h: float) -> tuple:
         """Both normal modes' joint solve: the forces known before it applied (the flange law,
         the second contacts' dry friction, a contact jump's kick), MuJoCo's a0 and maps, then
         the LCP of the normal rows (main and second contacts) with the creep rows.
 
         Returns ((Ff, FNf, wf), ft2, (a0, H, P), (λ, F, active, λ2, active2))."""
+        (Ff, FNf, wf), ft2 = self._explicit_forces(d, pre, sec)
+        a0, H, P = self._a0_and_maps(m, d, h)
+        beta = self.options.beta
+        candidate = _selection.contact_candidates(self.engaged, pre, np.asarray(pre.cp.gap),
+                                                  beta, h)
+        cand2 = None if sec is None else _selection.second_candidates(sec, pre.qvel, beta, h)
+        return (Ff, FNf, wf), ft2, (a0, H, P), self._active_set(d, pre, a0, H, P, h, candidate,
+                                                                 sec, cand2)
+
+    def _explicit_forces(self, d: mujoco.MjData, pre: StepFrame, sec: dict | None) -> tuple:
+        """Stage 6, the first of the two places where the layer's forces reach MuJoCo
+        (docs/architecture.md): the forces known before the solve, into ``xfrc_applied`` before
+        MuJoCo's acceleration pass: the flange force of §1.4.3 (on the compiled path its kernel
+        adds it), the second contacts' dry friction, the contact-jump kick. Returns the flange
+        records (force (n, 3), normal force (n,), w (n,)) and the friction forces (m, 3) or
+        None."""
         Ff, FNf, wf = self._flange(d, pre)
         self._apply_flange(d, Ff)
         ft2 = self._apply_second_friction(d, sec)
         self._apply_jump_kick(d)
-        a0, H, P = self._a0_and_maps(m, d, h)
-        candidate = self._contact_candidates(pre, np.asarray(pre["cp"].gap), h)
-        cand2 = None if sec is None else self._second_candidates(sec, pre["qvel"], h)
-        return (Ff, FNf, wf), ft2, (a0, H, P), self._active_set(d, pre, a0, H, P, h, candidate,
-                                                                 sec, cand2)
+        return (Ff, FNf, wf), ft2
+
+    def _solved_forces(self, d: mujoco.MjData, pre: StepFrame, lam: np.ndarray, F: np.ndarray,
+                       sec: dict | None, lam2: np.ndarray | None, ft2: np.ndarray | None,
+                       Ff: np.ndarray, FNf: np.ndarray, wf: np.ndarray) -> tuple:
+        """Stage 9, the second place forces reach MuJoCo: the solution's λ and F of the main
+        contacts, then λ₂ of the second contacts, into ``xfrc_applied``. Returns the flange
+        records with the second contacts added."""
+        self._apply(d, pre, lam, F)
+        return self._apply_second(d, sec, lam2, ft2, Ff, FNf, wf)
 
     def _apply_jump_kick(self, d: mujoco.MjData) -> None:
         """Add the impulse the kicks around last step's contact jumps missed
-        (:mod:`wheelrail_mj.contact_jump`) as this step's force on those wheels."""
-        kick = self._jump_kick
-        self._jump_kick = None
-        if kick is None or self.frozen or not self.options.jump_correction:
-            return
-        np.add.at(d.xfrc_applied, self.wheel_body, kick)
+        (:mod:`wheelrail_mj.layer.jump`) as this step's force on those wheels."""
+        self._jumps.apply_kick(d, not self.frozen and self.options.jump_correction)
 
-    def _track_jumps(self, d: mujoco.MjData, pre: dict, lam: np.ndarray,
+    def _track_jumps(self, d: mujoco.MjData, pre: StepFrame, lam: np.ndarray,
                      sec: dict | None) -> None:
         """Find the wheels whose single contact point jumped since the last step, and the
-        kick correction of the next step (:func:`wheelrail_mj.contact_jump.kick_correction`).
-
-        Every step keeps what a jump in the next one needs: the points' w and the minima (in
-        buffers), the creep rows (a buffer: a view of the reused row buffer on the fast path),
-        and references to this step's own arrays (λ, frames, points, creep gains)."""
+        kick correction of the next step (stage 10, :mod:`wheelrail_mj.layer.jump`)."""
         if self.frozen or not self.options.jump_correction:
             return
-        cp = pre["cp"]
-        Jc = pre["Jc"]
-        st = self._jump_state
-        if (st is None or st["Jc"].shape != Jc.shape
-                or st["cw"].shape != np.shape(cp.candidate_w)):
-            st = self._jump_state = dict(
-                w=np.empty(self.n), cw=np.empty(np.shape(cp.candidate_w)),
-                cg=np.empty(np.shape(cp.candidate_gap)), x=np.empty(self.n),
-                Jc=np.empty(Jc.shape), ref=None)
-        wheel_com = np.asarray(d.xipos)[self.wheel_body]
-        ref = st["ref"]
-        if ref is not None:
-            moved = np.abs(cp.w - st["w"]) > _cj.JUMP_MIN_DW
-            if moved.any():
-                self._jump_kick = self._jump_kick_of(pre, lam, sec, st, wheel_com)
-        np.copyto(st["w"], cp.w)
-        np.copyto(st["cw"], cp.candidate_w)
-        np.copyto(st["cg"], cp.candidate_gap)
-        np.copyto(st["x"], self._creep_stiffness)
-        np.copyto(st["Jc"], Jc)
-        st["ref"] = (lam, pre["nw"], pre["Qw"], wheel_com, pre["Tw"], pre["C"], pre["eps"],
-                     pre["speed"], None if sec is None else sec["wheel"])
+        self._jumps.track(d, pre, lam, sec, self._creep_stiffness, self.options.implicit_creep)
 
-    def _jump_kick_of(self, pre: dict, lam: np.ndarray, sec: dict | None, st: dict,
-                      wheel_com: np.ndarray) -> np.ndarray | None:
-        """The kick correction of this step's jumps against the last step's state ``st``."""
-        cp = pre["cp"]
-        lam0, nw0, Qw0, com0, Tw0, C0, eps0, speed0, sec0 = st["ref"]
-        held = np.zeros(self.n, dtype=bool)
-        for wheels in (sec0, None if sec is None else sec["wheel"]):
-            if wheels is not None:
-                held[wheels] = True
-        phi = _cj.jump_phase(st["w"], st["cw"], st["cg"], cp.w, cp.candidate_w,
-                             cp.candidate_gap, held=held)
-        # only where the creep rows are trapezoidal on both sides (JUMP_CORRECTION_MAX_STIFFNESS)
-        stiff = np.maximum(self._creep_stiffness, st["x"])
-        ok = np.isfinite(phi) & (lam > 0) & (stiff <= JUMP_CORRECTION_MAX_STIFFNESS)
-        j = np.flatnonzero(ok) if self.options.implicit_creep else np.zeros(0, dtype=int)
-        if j.size == 0:
-            return None
-        zero = np.zeros(j.size)
-        nothing = np.zeros((j.size, 3))
-        normal_jump = (
-            _cj.contact_wrenches(lam[j], nothing, pre["nw"][j], pre["Tw"][j], pre["Qw"][j],
-                                 wheel_com[j])[0]
-            - _cj.contact_wrenches(lam0[j], nothing, nw0[j], Tw0[j], Qw0[j], com0[j])[0])
-        # the creep rows' forcing jump at one velocity v: the creep force −E J_t v of the new
-        # contact (its rows, gains E = ε C / V, point and frame) minus the old contact's
-        qvel = pre["qvel"]
-        f_new = -np.einsum("nij,nj->ni", (pre["eps"][j] / pre["speed"][j])[:, None, None]
-                           * pre["C"][j], np.einsum("nkv,v->nk", pre["Jc"][j], qvel))
-        f_old = -np.einsum("nij,nj->ni", (eps0[j] / speed0[j])[:, None, None] * C0[j],
-                           np.einsum("nkv,v->nk", st["Jc"][j], qvel))
-        creep_jump = (
-            _cj.contact_wrenches(zero, f_new, pre["nw"][j], pre["Tw"][j], pre["Qw"][j],
-                                 wheel_com[j])[1]
-            - _cj.contact_wrenches(zero, f_old, nw0[j], Tw0[j], Qw0[j], com0[j])[1])
-        kick = np.zeros((self.n, 6))
-        kick[j] = _cj.kick_correction(phi[j], np.full(j.size, CREEP_THETA_MIN), normal_jump,
-                                      creep_jump)
-        return kick
-
-    def _contact_candidates(self, pre: dict, gap: np.ndarray, h: float) -> np.ndarray:
-        """Wheels whose main normal row may be active at the end of this step: the engaged
-        ones, and released ones that may need force this step. A row holds J v⁺ ≥ −β g / h
-        (g > 0: the approach it allows), so a released one can need force only if
-        β g + h J v ≤ :data:`CANDIDATE_GAP_G` g h² (any acceleration a step can reach)."""
-        candidate = self.engaged.copy()
-        if candidate.all():  # every wheel carried last step: no released row to screen
-            return candidate
-        released = np.flatnonzero(~self.engaged)
-        if released.size:
-            candidate[released] = self._may_carry(
-                gap[released] * pre["cos_a"][released],
-                pre["Jn_rate"][released] @ pre["qvel"], h)
-        return candidate
-
-    def _may_carry(self, gap_n: np.ndarray, rate: np.ndarray, h: float) -> np.ndarray:
-        """The candidate rule of released rows: normal gaps [m] and their rates [m/s]."""
-        return self.options.beta * gap_n + h * rate <= CANDIDATE_GAP_G * 9.81 * h * h
-
-    def _second_candidates(self, sec: dict, qvel: np.ndarray, h: float) -> np.ndarray:
-        """Second contacts whose row may be active at the end of the step (the rule of
-        :meth:`_contact_candidates`)."""
-        return self._may_carry(sec["gap"], sec["J_rate"] @ qvel, h)
-
-    @staticmethod
-    def _extra_rows(sec: dict, active2: np.ndarray) -> tuple | None:
-        if not active2.any():
-            return None
-        J = sec["J"][active2]
-        Jr = J if sec["J_rate"] is sec["J"] else sec["J_rate"][active2]
-        return (J, Jr, sec["gap"][active2], sec["carrier"][active2])
-
-    def _active_set(self, d: mujoco.MjData, pre: dict, a0, H, P, h: float,
+    def _active_set(self, d: mujoco.MjData, pre: StepFrame, a0, H, P, h: float,
                     candidate: np.ndarray, sec: dict | None = None,
                     cand2: np.ndarray | None = None):
         """The unilateral normal contact of (1.4): which candidate rows hold h1 = 0 this step.
@@ -2031,14 +1813,15 @@ class WheelRailSolver:
         drops rows or adds one that must carry; the loop is bounded by
         :data:`LCP_MAX_SOLVES_PER_ROW` solves per row, after which the last solution with all
         λ ≥ 0 is kept. A released wheel approaching its rail is a candidate
-        (:meth:`_contact_candidates`): it lands at g = 0 in the step its gap would close.
+        (:func:`wheelrail_mj.layer.selection.contact_candidates`): it lands at g = 0 in the
+        step its gap would close.
 
         Returns (λ (n,), F (n, 3), active (n,) bool, λ₂ (m,), active₂ (m,) bool) (m: the
         paired wheels of ``sec``); ``self._lift_lambda`` keeps each dropped main row's λ [N].
         """
         n = self.n
         m2 = 0 if sec is None else sec["wheel"].size
-        gap = np.asarray(pre["cp"].gap)
+        gap = np.asarray(pre.cp.gap)
         cand = candidate  # (not written below: the loop's sets are act, trial, tested)
         act = candidate & (self.engaged | (gap <= 0))
         if m2:
@@ -2053,7 +1836,7 @@ class WheelRailSolver:
             if self._fast and self.sparse_solve:
                 lam, F, negative = self._solve_common_fast(pre, a0, P, h, act)
             else:
-                lam, F, _ = self._solve_system(pre, a0, H, P, h, act, pre["qvel"])
+                lam, F, _ = self._solve_system(pre, a0, H, P, h, act, pre.qvel)
                 negative = (act & (lam < 0)).any()
             if not negative:
                 return lam, F, act, _NO_SECOND_F, _NO_SECOND_B
@@ -2063,8 +1846,8 @@ class WheelRailSolver:
             # step. The loop below would solve this set once, find nothing pending and keep
             # that solution: the same solve and test, without its bookkeeping (the loop runs
             # from here where a row pulls)
-            extra = self._extra_rows(sec, act[n:])
-            lam, F, lx = self._solve_system(pre, a0, H, P, h, act[:n], pre["qvel"],
+            extra = _selection.extra_rows(sec, act[n:])
+            lam, F, lx = self._solve_system(pre, a0, H, P, h, act[:n], pre.qvel,
                                             extra=extra)
             if not ((act[:n] & (lam < 0)).any() or (lx < 0).any()):
                 lam2 = np.zeros(m2)
@@ -2074,8 +1857,8 @@ class WheelRailSolver:
         tested = np.zeros(n + m2, dtype=bool)
         best = None
         for _ in range(LCP_MAX_SOLVES_PER_ROW * (n + m2) + 2):
-            extra = None if m2 == 0 else self._extra_rows(sec, act[n:])
-            lam, F, lx = self._solve_system(pre, a0, H, P, h, act[:n], pre["qvel"],
+            extra = None if m2 == 0 else _selection.extra_rows(sec, act[n:])
+            lam, F, lx = self._solve_system(pre, a0, H, P, h, act[:n], pre.qvel,
                                             extra=extra)
             lam_all = np.zeros(n + m2)
             lam_all[:n] = lam
@@ -2103,9 +1886,9 @@ class WheelRailSolver:
             i = pending[0]
             trial = act.copy()
             trial[i] = True
-            extra = None if m2 == 0 else self._extra_rows(sec, trial[n:])
+            extra = None if m2 == 0 else _selection.extra_rows(sec, trial[n:])
             d.efc_force[: d.nefc] = f0
-            lam_t, F_t, lx_t = self._solve_system(pre, a0, H, P, h, trial[:n], pre["qvel"],
+            lam_t, F_t, lx_t = self._solve_system(pre, a0, H, P, h, trial[:n], pre.qvel,
                                                   extra=extra)
             lam_i = lam_t[i] if i < n else lx_t[np.count_nonzero(trial[n: i])]
             if lam_i > 0:
@@ -2117,7 +1900,7 @@ class WheelRailSolver:
         if best is None:  # no all-nonnegative set within the bound: every row released
             act = np.zeros(n + m2, dtype=bool)
             extra = None
-            lam, F, _ = self._solve_system(pre, a0, H, P, h, act[:n], pre["qvel"])
+            lam, F, _ = self._solve_system(pre, a0, H, P, h, act[:n], pre.qvel)
             best = (lam, F, np.zeros(m2), act, self._qacc_next_or_none(),
                     d.efc_force[: d.nefc].copy())
         lam, F, lam2, act, qn, ef = best
@@ -2126,20 +1909,21 @@ class WheelRailSolver:
         d.efc_force[: d.nefc] = ef
         return lam, F, act[:n], lam2, act[n:]
 
-    def _lcp_screen(self, pre: dict, sec: dict | None, rows: np.ndarray, h: float) -> np.ndarray:
+    def _lcp_screen(self, pre: StepFrame, sec: dict | None, rows: np.ndarray, h: float
+                    ) -> np.ndarray:
         """(k,) bool: inactive candidate rows (indices: main rows < n, then second rows) whose
         w = J v⁺ + β g / h at the current solution's v⁺ ≈ v + h qacc is above
         :data:`LCP_SCREEN_SPEED`: they stay inactive without a trial solve. (v⁺ leaves out the
         integrator's implicit damping, O(h² D/M qacc) ≪ the margin for a railway vehicle's
         suspension.)"""
         n = self.n
-        v_plus = pre["qvel"] + h * self._qacc_next
-        gap = np.asarray(pre["cp"].gap) * pre["cos_a"]
+        v_plus = pre.qvel + h * self._qacc_next
+        gap = np.asarray(pre.cp.gap) * pre.cos_a
         w = np.empty(rows.size)
         main = rows < n
         if main.any():
             i = rows[main]
-            w[main] = pre["Jn_rate"][i] @ v_plus + self.options.beta * gap[i] / h
+            w[main] = pre.Jn_rate[i] @ v_plus + self.options.beta * gap[i] / h
         if (~main).any():
             j = rows[~main] - n
             w[~main] = sec["J_rate"][j] @ v_plus + self.options.beta * sec["gap"][j] / h
@@ -2159,21 +1943,7 @@ class WheelRailSolver:
         prev = self.second_prev[idx]
         if not np.any(prev > 0):
             return np.zeros((idx.size, 3))
-        if self._fast:  # one compiled call: the same law and xfrc_applied sums
-            mu = self._mu_per_wheel()[idx]
-            ft = np.empty((idx.size, 3))
-            _jit.second_friction_kernel(d.xfrc_applied, sec["wheel_body"], sec["Q"], d.xipos,
-                                        sec["v_material"], sec["normal"],
-                                        np.ascontiguousarray(prev), np.ascontiguousarray(mu),
-                                        _sc.FRICTION_SPEED_EPS, ft)
-            return ft
-        mu = np.broadcast_to(np.asarray(self.vehicle.mu, dtype=float), (self.n,))[idx]
-        ft = _sc.dry_friction(sec["v_material"], sec["normal"], prev, mu)
-        rw = sec["Q"] - np.asarray(d.xipos)[sec["wheel_body"]]
-        xf = np.zeros((d.xfrc_applied.shape[0], 6))
-        np.add.at(xf, sec["wheel_body"], np.concatenate([ft, _cross(rw, ft)], axis=1))
-        d.xfrc_applied[:] += xf
-        return ft
+        return self._second_friction(self._force_model, d, sec, prev, self._mu_per_wheel()[idx])
 
     def _mu_per_wheel(self) -> np.ndarray:
         """The vehicle's friction coefficient per wheel (n,), cached on its value (a scalar or
@@ -2194,16 +1964,7 @@ class WheelRailSolver:
         friction, normal force (n,), w (n,)) with the second contacts added."""
         if sec is None:
             return self._second_records(None, None, None, Ff, FNf, wf)
-        if self._fast:
-            _jit.second_normal_kernel(d.xfrc_applied, sec["carrier"], sec["Q"], d.xipos,
-                                      np.ascontiguousarray(lam2, dtype=float), sec["normal"],
-                                      np.empty((lam2.size, 3)))
-            return self._second_records(sec, lam2, ft, Ff, FNf, wf)
-        fN = lam2[:, None] * sec["normal"]
-        rc = sec["Q"] - np.asarray(d.xipos)[sec["carrier"]]
-        xf = np.zeros((d.xfrc_applied.shape[0], 6))
-        np.add.at(xf, sec["carrier"], np.concatenate([fN, _cross(rc, fN)], axis=1))
-        d.xfrc_applied[:] += xf
+        self._second_normal(self._force_model, d, sec, lam2)
         return self._second_records(sec, lam2, ft, Ff, FNf, wf)
 
     def _second_records(self, sec: dict | None, lam2, ft, Ff, FNf, wf):
@@ -2246,70 +2007,42 @@ class WheelRailSolver:
         return Ff, FNf, wf
 
     def _check_derail(self, d: mujoco.MjData, gap: np.ndarray, w: np.ndarray) -> None:
-        """Derailment: a released wheel lifted beyond LIFT_DERAIL_GAP, or a contact point past
-        the flange tip (flange climb, §1.4.3)."""
-        tip = self.flange_tip_w
-        g = self._geo
-        if self._fast and isinstance(g, dict):  # one compiled test, nothing more when all is well
-            if not _jit.derail_flags_kernel(w, gap, g["side"], tip, self.engaged,
-                                            LIFT_DERAIL_GAP, g["climbed"], g["lifted"]):
-                return
-        side = g["side"] if isinstance(g, dict) else np.asarray(self.vehicle.side_sign)
-        # the flange is at s < 0, i.e. w·side < 0; past the tip: w·side < tip·side
-        climbed = np.isfinite(tip) & (w * side < tip * side)
-        for i in np.flatnonzero(climbed) if climbed.any() else ():
-            self.events.append(LiftEvent(d.time, int(i), self.vehicle.names[i], "flange-climb",
-                                         float(w[i])))
-            self.stop_requested = True
-        lifted = ~self.engaged & (gap > LIFT_DERAIL_GAP)
-        for i in np.flatnonzero(lifted) if lifted.any() else ():
-            self.events.append(LiftEvent(d.time, int(i), self.vehicle.names[i], "derail-lift",
-                                         float(gap[i])))
+        """Derailment (stage 11, :mod:`wheelrail_mj.layer.events`): a released wheel lifted
+        beyond LIFT_DERAIL_GAP, or a contact point past the flange tip (flange climb, §1.4.3);
+        either ends the run."""
+        new = self._derail_events(self._event_model, d.time, self.engaged, gap, w)
+        if new:
+            self.events += new
             self.stop_requested = True
 
-    def _apply(self, d: mujoco.MjData, pre: dict, lam: np.ndarray, F: np.ndarray) -> None:
-        """Normal force on the carrier at Q, creep force and spin moment on the wheel body."""
-        Tw, nw = pre["Tw"], pre["nw"]
-        if self._fast:
-            _jit.apply_contact_kernel(d.xfrc_applied, self.carrier_body, self.wheel_body,
-                                      pre["Qw"], d.xipos, np.ascontiguousarray(lam, dtype=float),
-                                      np.ascontiguousarray(F, dtype=float), nw, Tw)
-            return
-        fN = lam[:, None] * nw
-        ft = F[:, 0:1] * Tw[:, 0] + F[:, 1:2] * Tw[:, 1]
-        mz = F[:, 2:3] * Tw[:, 2]
-        xf = np.zeros((d.xfrc_applied.shape[0], 6))
-        np.add.at(xf, self.carrier_body, np.concatenate([fN, _cross(pre["rc"], fN)], axis=1))
-        np.add.at(xf, self.wheel_body, np.concatenate([ft, _cross(pre["rw"], ft) + mz], axis=1))
-        d.xfrc_applied[:] += xf
+    def _apply(self, d: mujoco.MjData, pre: StepFrame, lam: np.ndarray, F: np.ndarray) -> None:
+        """Normal force on the carrier at Q, creep force and spin moment on the wheel body
+        (stage 9, :mod:`wheelrail_mj.layer.forces`)."""
+        self._contact_forces(self._force_model, pre, d, lam, F)
 
     def _apply_flange(self, d: mujoco.MjData, Ff: np.ndarray) -> None:
+        """The flange force of the numpy flange law at its point (the compiled flange kernel
+        adds its own)."""
         if self._flange_apply is None:
             return
-        Qf, on = self._flange_apply
-        if not on.any():
-            return
-        rw = Qf - np.asarray(d.xipos)[self.wheel_body]
-        xf = np.zeros((d.xfrc_applied.shape[0], 6))
-        np.add.at(xf, self.wheel_body, np.concatenate([Ff, _cross(rw, Ff)], axis=1))
-        d.xfrc_applied[:] += xf
+        _forces.flange_numpy(self._force_model, d, *self._flange_apply, Ff)
 
     def _record(self, pre, lam, F, Ff, FNf, wf, lifting, gap) -> StepContact:
-        cp = pre["cp"]
-        hz = pre["hz"]
+        cp = pre.cp
+        hz = pre.hz
         # the contact's arrays are views of the geometry's reused buffers on the fast path:
         # the StepContact owns copies
         return StepContact(
-            normal_force=lam, gap=np.array(gap), Q=pre["Qw"], P=pre["Pw"], T=pre["Tw"],
-            normal=pre["nw"], creepage=pre["xi"], creep_force=F, saturation=pre["eps"],
+            normal_force=lam, gap=np.array(gap), Q=pre.Qw, P=pre.Pw, T=pre.Tw,
+            normal=pre.nw, creepage=pre.xi, creep_force=F, saturation=pre.eps,
             flange_force=Ff, flange_normal_force=FNf, flange_w=wf,
-            semi_axes=(pre["semi_axes"] if "semi_axes" in pre else
+            semi_axes=(pre.semi_axes if pre.semi_axes is not None else
                        np.stack([np.asarray(hz.a), np.asarray(hz.b)], axis=1)),
-            speed=pre["speed"], contact_angle=np.array(cp.contact_angle),
+            speed=pre.speed, contact_angle=np.array(cp.contact_angle),
             rolling_radius=np.array(cp.rolling_radius), w=np.array(cp.w),
-            lifting=lifting, engaged=self.engaged.copy(), frame_R=pre["R"],
-            frame_origin=pre["origin"], kalker=pre["kalker"], x_local=pre["x_loc"],
-            RG_local=pre["RG_loc"],
+            lifting=lifting, engaged=self.engaged.copy(), frame_R=pre.R,
+            frame_origin=pre.origin, kalker=pre.kalker, x_local=pre.x_loc,
+            RG_local=pre.RG_loc,
         )
 
     # ------------------------------------------------------------------ contact mode
@@ -2342,7 +2075,7 @@ class WheelRailSolver:
         h = m.opt.timestep
         self._flange_apply = None
         pre = self._prepare(m, d)
-        cp = pre["cp"]
+        cp = pre.cp
         gap = np.asarray(cp.gap)
         g_world, g_wheel = self._contact_geoms(m)
         cosa = 1.0 / np.sqrt(1.0 + np.asarray(cp.tan_alpha) ** 2)
@@ -2350,7 +2083,7 @@ class WheelRailSolver:
         # the second contacts of two-point pairs are injected too (MuJoCo decides whether they
         # carry); only those the candidate rule lets in (the equality mode's rows)
         inj2 = (np.zeros(0, dtype=bool) if sec is None
-                else self._second_candidates(sec, pre["qvel"], h))
+                else _selection.second_candidates(sec, pre.qvel, self.options.beta, h))
         # The creep forces are implicit: they need the end-of-step velocity, which depends on
         # which contacts carry and how much. MuJoCo's own solve can only say that after the
         # creep forces are known (its pre-creep solve leaves a flange that only the lateral
@@ -2362,9 +2095,9 @@ class WheelRailSolver:
             m, d, pre, sec, h)
         self.engaged = active
         first = d.ncon
-        pos = pre["Qw"]
-        nrm = pre["nw"]
-        t1s = pre["Tw"][:, 0]
+        pos = pre.Qw
+        nrm = pre.nw
+        t1s = pre.Tw[:, 0]
         dist = gap * cosa
         wheel_of = np.arange(self.n)
         if inj2.any():
@@ -2417,7 +2150,7 @@ class WheelRailSolver:
         joint = active if sec is None else np.concatenate([active, act2[inj2]])
         if np.array_equal(N_all > 0, joint):
             _l, F, _ = self._solve_system(pre, a0, H, P, h, np.zeros(self.n, dtype=bool),
-                                          pre["qvel"], fixed_normal=np.maximum(N_all[: self.n],
+                                          pre.qvel, fixed_normal=np.maximum(N_all[: self.n],
                                                                                1e-9))
         else:
             F = F_joint
@@ -2431,7 +2164,7 @@ class WheelRailSolver:
         # the normal force is MuJoCo's solution with the creep forces present: read after step2
         return self._record(pre, N_now, F, Ff, FNf, wf, np.zeros(self.n, dtype=bool), gap)
 
-    def _frame_rate_aref(self, d: mujoco.MjData, pre: dict, first: int,
+    def _frame_rate_aref(self, d: mujoco.MjData, pre: StepFrame, first: int,
                          sec: dict | None = None, inj2: np.ndarray | None = None) -> None:
         """Add the local track frame's motion to the injected contacts' reference acceleration.
 
@@ -2441,11 +2174,11 @@ class WheelRailSolver:
         tracks the rail with the lag of its damping term ``B``: measured ~0.1 mm penetration at
         20 m/s on a 0.06/20 m ramp. ``aref = −B (J_n v + r) − K·imp·pos`` with ``r = (Jn_rate −
         J_n) v`` restores it (the force keeps MuJoCo's row, along the rail normal)."""
-        if self._straight or pre["Jn_rate"] is pre["Jn"]:
+        if self._straight or pre.Jn_rate is pre.Jn:
             return
-        extra = (pre["Jn_rate"] - pre["Jn"]) @ pre["qvel"]
+        extra = (pre.Jn_rate - pre.Jn) @ pre.qvel
         if sec is not None and inj2.any() and sec["J_rate"] is not sec["J"]:
-            extra = np.concatenate([extra, ((sec["J_rate"] - sec["J"])[inj2]) @ pre["qvel"]])
+            extra = np.concatenate([extra, ((sec["J_rate"] - sec["J"])[inj2]) @ pre.qvel])
         if not np.any(extra):
             return
         for k in range(extra.size):
@@ -2517,23 +2250,16 @@ def creep_theta_of(x: np.ndarray, theta_min: float) -> np.ndarray:
     return np.repeat(np.minimum(th, 1.0), 3)
 
 
-@dataclass(frozen=True)
-class _Ellipse:
-    """Hertz semi-axes a, b (n,) [m] of the fused mechanics path (what the step records)."""
-
-    a: np.ndarray
-    b: np.ndarray
-
-
-def velocity_map_used(m: mujoco.MjModel) -> bool:
-    """Whether :func:`velocity_map` is not None for this model (implicit dof damping)."""
-    if not np.asarray(m.dof_damping).any():
-        return False
-    return not (m.opt.integrator == mujoco.mjtIntegrator.mjINT_EULER and (
-        m.opt.disableflags & mujoco.mjtDisableBit.mjDSBL_EULERDAMP))
-
 
 _NO_GAP = np.zeros(0)  # no extra rows (solve_inputs_kernel)
+
+
+def _frame_geometry(f: StepFrame, cp: Any, R: np.ndarray, origin: np.ndarray,
+                    x_loc: np.ndarray, RG_loc: np.ndarray, Qw: np.ndarray, Pw: np.ndarray,
+                    Tw: np.ndarray, nw: np.ndarray) -> None:
+    """The step frame's track-frame and contact-point fields."""
+    f.cp, f.R, f.origin, f.x_loc, f.RG_loc = cp, R, origin, x_loc, RG_loc
+    f.Qw, f.Pw, f.Tw, f.nw = Qw, Pw, Tw, nw
 
 
 def _extrapolated_hint(s: np.ndarray, s_prev: np.ndarray | None) -> np.ndarray:
@@ -2543,22 +2269,6 @@ def _extrapolated_hint(s: np.ndarray, s_prev: np.ndarray | None) -> np.ndarray:
     if s_prev is None or s_prev.shape != s.shape:
         return np.array(s, dtype=float)
     return 2.0 * s - s_prev
-
-
-def _stack_vq(vQ: np.ndarray, Tw: np.ndarray) -> np.ndarray:
-    """World velocity of the material point from its T1, T2 components (normal part dropped)."""
-    return vQ[:, 0:1] * Tw[:, 0] + vQ[:, 1:2] * Tw[:, 1]
-
-
-def _omega_vec(omega3: np.ndarray, Tw: np.ndarray) -> np.ndarray:
-    """Angular velocity's T3 part as a vector (all the spin creepage 1.29 needs)."""
-    return omega3[:, None] * Tw[:, 2]
-
-
-def _full_M(m: mujoco.MjModel, d: mujoco.MjData) -> np.ndarray:
-    M = np.zeros((m.nv, m.nv))
-    mujoco.mj_fullM(m, d, M)
-    return M
 
 
 def _combined_shear(E_w, nu_w, E_r, nu_r) -> np.ndarray:
