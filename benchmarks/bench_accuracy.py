@@ -131,7 +131,8 @@ def main(argv: list[str] | None = None) -> int:
     d_off = compare(off, ref)
     peak = float(np.abs(ref["attack"]).max())
     print(f"Tramway 2000 curve entry, dt = {DT * 1e3:g} ms, {ref['t'][-1]:.2f} s simulated (to "
-          f"s = {ref['s'][-1]:.1f} m), largest |attack angle| {peak:.2e} rad; stored: {STORED.name}")
+          f"s = {ref['s'][-1]:.1f} m), largest |attack angle| {peak:.2e} rad; stored: "
+          f"{STORED.name}")
     print(f"gap projection off, against the stored run ({int(d_off['records'])} records of "
           f"{ref['t'].size}):")
     for k, v in d_off.items():
@@ -146,9 +147,9 @@ def main(argv: list[str] | None = None) -> int:
     for k, v in d_on.items():
         if k != "records":
             print(f"  max |current - stored| {k:24s} {v:.3e}")
-    print(f"wall per step: stored {1e3 * float(ref['wall_per_step']):.2f} ms, projection off "
-          f"{1e3 * float(off['wall_per_step']):.2f} ms, on {1e3 * float(on['wall_per_step']):.2f} "
-          "ms")
+    # (the stored run's wall_per_step is that machine's, with the first run's compilation)
+    print(f"wall per step: projection off {1e3 * float(off['wall_per_step']):.2f} ms, on "
+          f"{1e3 * float(on['wall_per_step']):.2f} ms")
     for name, r in (("stored", ref), ("off", off), ("on", on)):
         if str(r["stopped"]):
             print(f"note: {name} run stopped: {r['stopped']}")

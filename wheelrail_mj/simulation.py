@@ -75,6 +75,8 @@ class Simulation:
         it has one
     fast : the compiled per-step path (default); False: the straightforward numpy reference
         (same equations, round-off differences; ``benchmarks/bench_accuracy.py``)
+    gap_projection : close the carrying contacts' gaps at the end of a step where they exceed
+        10 µm (a flange impact; ``wheelrail_mj.gap_projection``, default); False: the plain step
     """
 
     def __init__(
@@ -97,6 +99,7 @@ class Simulation:
         callbacks: list | None = None,
         drive: bool = True,
         fast: bool = True,
+        gap_projection: bool = True,
     ) -> None:
         if isinstance(vehicle, (str, Path)):
             from wheelrail_mj.mjcf import load_vehicle
@@ -124,7 +127,7 @@ class Simulation:
         self.options = SolverOptions(normal=normal, creep_law=creep_law,
                                      implicit_creep=implicit_creep, on_lift=on_lift, flange=flange,
                                      two_point=two_point, jump_correction=jump_correction,
-                                     fast=fast)
+                                     fast=fast, gap_projection=gap_projection)
         self.solver = WheelRailSolver(vehicle, self.options)
         self.data = mujoco.MjData(self.model)
         self.record_every = int(record_every)

@@ -142,6 +142,7 @@ import numpy as np
 from wheelrail_mj import _solver_jit as _jit
 from wheelrail_mj import _solver_sparse as _sp
 from wheelrail_mj import contact_jump as _cj
+from wheelrail_mj import gap_projection as _gp
 from wheelrail_mj import geometry as _geometry_mod
 from wheelrail_mj import second_contact as _sc
 
@@ -393,6 +394,9 @@ class SolverOptions:
     # fast=True: the compiled kernels of wheelrail_mj._solver_jit (same equations, round-off
     # differences); fast=False: the straightforward numpy path, kept as the reference.
     fast: bool = True
+    # position-level projection of the carrying rows' gaps at the end of the step
+    # (wheelrail_mj/gap_projection.py); False: the plain step
+    gap_projection: bool = True
 
 
 @dataclass
@@ -555,6 +559,7 @@ class WheelRailSolver:
         # h/τ of each wheel's stiffest creep mode in the last solve (creep_theta's Gershgorin
         # bound x; the jump correction's validity)
         self._creep_stiffness = np.zeros(n)
+        self.gap_projector: _gp.GapProjector | None = None
 
     def _hertz_load(self) -> np.ndarray:
         """Normal force (n,) [N] for this step's Hertz ellipse: the previous step's λ (seed
@@ -1094,8 +1099,41 @@ class WheelRailSolver:
                 f"dt = {m.opt.timestep:g} s: the step diverged; try a smaller --dt "
                 "(or implicit creep)"
             )
+        if self.options.gap_projection and not self.frozen:
+            _gp.after_step(self, m, d, sc)
         self.last = sc
         return sc
+
+    def contact_gaps(self, m: mujoco.MjModel, d: mujoco.MjData, rows: bool = True
+                     ) -> _gp.ContactGaps:
+        """The normal rows at the current kinematics, as the next step will see them: gaps
+        along the normal (h1 cos α, the measure whose rate J v is) and rows of the main
+        contacts and of the two-point pairs' second contacts (1.14–1.15), with the last step's
+        normal forces in the same identities (after a role switch of a pair). Needs
+        mj_kinematics, and mj_comPos for ``rows``; runs the contact search (its warm starts)."""
+        cp, R, origin, _, _ = self._geometry(d)
+        gap = np.asarray(cp.gap) / np.sqrt(1.0 + np.asarray(cp.tan_alpha) ** 2)
+        pairs = self._pairs
+        idx = np.zeros(0, dtype=np.intp) if pairs is None else np.flatnonzero(pairs.has_second)
+        Jn = J2 = None
+        if rows:
+            Qw = origin + self._to_world_vec(R, np.asarray(cp.Q))
+            nw = self._to_world_vec(R, np.asarray(cp.R)[:, 2, :])
+            jp, jr = self._jacobians(m, d)
+            rc = Qw - np.asarray(d.xipos)[self.carrier_body]
+            Jn = point_rows(jp[self._carrier_slot], jr[self._carrier_slot], rc,
+                            nw[:, None, :])[:, 0, :]
+        if idx.size and rows:
+            sec = self._second_rows(m, d, {"R": R, "origin": origin, "qvel": d.qvel})
+            gap2, J2 = np.array(sec["gap"]), np.array(sec["J"])
+        elif idx.size:
+            fp = self._second_fp
+            gap2 = np.asarray(fp.gap)[idx] / np.sqrt(1.0 + np.asarray(fp.tan_alpha)[idx] ** 2)
+        else:
+            gap2 = np.zeros(0)
+        return _gp.ContactGaps(gap=gap, rows=Jn, force=np.nan_to_num(self.normal_prev),
+                               second_wheel=idx, second_gap=gap2, second_rows=J2,
+                               second_force=np.array(self.second_prev[idx]))
 
     def gap_rows(self, m: mujoco.MjModel, d: mujoco.MjData) -> tuple[np.ndarray, np.ndarray]:
         """Gaps h1 (n,) and constraint rows J_n (n, nv) at the current kinematics (needs
