@@ -84,10 +84,11 @@ def _impact_state() -> Simulation:
 
 def test_projection_leaves_a_consistent_state(monkeypatch):
     """At a flange impact's end state: one Newton iteration (the linear projection) leaves a
-    residual within the linearisation's bound, the full projection closes S's gaps to TOL,
-    the prescribed frame does not move, and no carrying row separates.
+    residual within the linearisation's bound, the full projection brings S's gaps to the band
+    ±TRIGGER to TOL, the prescribed frame does not move, and no moved carrying row separates
+    faster than the next step's stabilisation asks.
 
-    Bound: the projection solves g + J δq = 0; the gap along the normal is exact to first
+    Bound: the projection solves g + J δq = target; the gap along the normal is exact to first
     order, and its second-order term is that of the contact point sliding on the profiles,
     |r| ≤ ½ κ |δp|² with κ ≤ 1/13 mm (UIC60's gauge corner) and |δp| the contact point's
     displacement; the M-metric moves the wheelset mostly sideways, so |δp| ≤ |g| / cos γ with γ
@@ -100,23 +101,29 @@ def test_projection_leaves_a_consistent_state(monkeypatch):
     p = gp.GapProjector(sim.solver, m)
     assert p.after_step(m, d)
     rep = p.last
-    g0 = np.max(np.abs(rep.gap_before))
+    g0 = np.max(np.abs(rep.gap_before - rep.target))  # the correction asked for
     bound = 0.5 * KAPPA * g0**2 / np.cos(FLANGE_ANGLE) ** 2
-    assert rep.iterations == 1
-    assert np.max(np.abs(rep.gap_after)) <= bound, (rep.gap_after, bound)
-    # the full projection from the same state
+    assert rep.iterations == 1 and g0 > 1e-4
+    assert np.max(np.abs(rep.gap_after - rep.target)) <= bound, (rep.gap_after, bound)
+    # the full projection from the same state: every row of S within the band ±TRIGGER
     d.qpos[:], d.qvel[:] = qpos0, qvel0
     monkeypatch.setattr(gp, "MAX_ITERATIONS", 4)
     p = gp.GapProjector(sim.solver, m)
     assert p.after_step(m, d)
-    assert np.max(np.abs(p.last.gap_after)) <= gp.TOL
+    rep = p.last
+    assert np.max(np.abs(rep.gap_after - rep.target)) <= gp.TOL
+    assert np.max(np.abs(rep.gap_after)) <= gp.TRIGGER + gp.TOL
     assert np.array_equal(d.qpos[frame], qpos0[frame])
     assert np.array_equal(d.qvel[frame], qvel0[frame])
-    # carrying rows do not separate: J v ≤ 0 to round-off (1e-9 m/s against ~0.1 m/s moved)
+    # a moved carrying row separates no faster than the next step's stabilisation asks,
+    # J v ≤ −β g / h (1e-9 m/s: round-off against the ~0.1 m/s the projection changes)
     mujoco.mj_comPos(m, d)
-    cg = sim.solver.contact_gaps(m, d)
-    g, J, f = cg.stacked()
-    assert np.all((J @ d.qvel)[f > 0] <= 1e-9)
+    g, J, f = sim.solver.contact_gaps(m, d).stacked()
+    moved = rep.rows[rep.gap_before != rep.target]
+    carrying = moved[f[moved] > 0]
+    beta, h = sim.solver.options.beta, m.opt.timestep
+    assert carrying.size
+    assert np.all((J @ d.qvel)[carrying] <= -beta * g[carrying] / h + 1e-9)
 
 
 STORED = ROOT / "benchmarks" / "data" / "accuracy_1f0f79c.npz"

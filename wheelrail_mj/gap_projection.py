@@ -15,21 +15,26 @@ then closes over ~10 steps (docs/compare, case (c)). :func:`after_step`, called 
    normal (``h1 cos α``: ``J v`` is their rate) and the last step's normal forces.
 2. The set S: the rows that carried, the rows that penetrate, and the rows that the next step
    would make carry from a positive gap (``β g + h J (v + h a) < 0``: both modes then slow the
-   approach at a distance, see :meth:`GapProjector.after_step`): they land at its start
-   instead. Where some row
-   of S has ``|g| > TRIGGER``, the displacement of least kinetic metric that closes them all,
-   ``δq = −W Aᵀ (A W Aᵀ)⁻¹ b``, ``A = [J_S; J_eq]``, ``b = [g_S; 0]``, ``W = M_ff⁻¹``: M over
-   the free dofs (the drive's prescribed coordinates and kinematic dofs do not move), MuJoCo's
-   equality rows held (a bogie's loops, the drive's connect do not open). Newton-iterated on
-   the exact gaps: each iteration leaves a residual quadratic in the correction (the contact
-   point sliding on the curved profiles, ½ κ |δp|²), until ``max |g_S| ≤ TOL``.
+   approach at a distance, see :meth:`GapProjector.after_step`). Where some row of S has
+   ``|g| > TRIGGER``, each row of S is brought to the edge of the band ``|g| ≤ TRIGGER``
+   (target ``clip(g, ±TRIGGER)``; a row inside stays where it is) by the displacement of least
+   kinetic metric, ``δq = W Aᵀ (A W Aᵀ)⁻¹ b``, ``A = [J_S; J_eq]``, ``b = [target − g_S; 0]``,
+   ``W = M_ff⁻¹``: M over the free dofs (the drive's prescribed coordinates and kinematic dofs
+   do not move), MuJoCo's equality rows held (a bogie's loops, the drive's connect do not
+   open). Newton-iterated on the exact gaps: each iteration leaves a residual quadratic in the
+   correction (the contact point sliding on the curved profiles, ½ κ |δp|²), until
+   ``max |g_S − target| ≤ TOL``. The band's edge, not zero: the correction then grows from
+   zero, and a row that the stabilisation holds just beyond the band (a sliding flange
+   contact's steady −10 µm) is moved by its excess each step, not by the whole band every few
+   steps (a 100 Hz sawtooth that parted the two normal modes on the Tramway).
 3. The velocity. The step left ``J v⁺ = −β g_start / h`` on a carrying row: on a penetrated one
-   a separating velocity, the stabilisation's, with nothing left to close once the gap is. Left
-   in, the next step must stop it: the row needs tension, is released (``on_lift="release"``)
-   and the wheel bounces. So a carrying row of S that separates is brought to ``J v = 0`` (by
-   the same metric, the other rows of S and MuJoCo's equality rows held at their velocity);
-   approaching rows keep their velocity: the impact is the next step's λ, recorded as a normal
-   force, not an impulse hidden in the projection.
+   a separating velocity, the stabilisation's, for a gap that is now (mostly) closed. Left in,
+   the next step must stop it: the row needs tension, is released (``on_lift="release"``) and
+   the wheel bounces. So a moved carrying row that separates faster than the next step's own
+   stabilisation asks (``−β target / h``) is brought to that (by the same metric, the other
+   rows of S and MuJoCo's equality rows held at their velocity); approaching rows keep their
+   velocity: the impact is the next step's λ, recorded as a normal force, not an impulse
+   hidden in the projection.
 
 Only steps with a gap beyond ``TRIGGER`` are corrected, and only steps :meth:`at_risk
 <GapProjector.at_risk>` are checked (a wheel not carrying, two-point contact, a main contact
@@ -52,12 +57,12 @@ import numpy as np
 
 from wheelrail_mj._numba import jit
 
-# [m] a step is corrected only where a row of S has |g| above this: 1/5 of the 50 µm the
-# projection must guarantee (issue 12), above the micrometre Baumgarte decay of the rows in
-# running without impacts (suspended S1002 wheelset on its treads: |g| ≤ 7 µm)
+# [m] the band the projection keeps the rows of S in, |g| ≤ TRIGGER (a row beyond it is moved
+# to its edge): 1/5 of the 50 µm the projection must guarantee (issue 12), above the
+# micrometre Baumgarte decay of the rows in running without impacts (suspended S1002 wheelset
+# on its treads: |g| ≤ 7 µm)
 TRIGGER = 1e-5
-# [m] Newton's stopping tolerance on max |g_S|; a µm is 1e-3 of a flange impact's gap and below
-# the contact search's own resolution of the gap minimum's position
+# [m] Newton's stopping tolerance on max |g_S − target|; a µm is 1e-3 of a flange impact's gap
 TOL = 1e-6
 # [m] a row that does not carry and is this close is checked for landing in the next step (see
 # GapProjector.after_step): four steps of 0.1 m/s normal approach at 1 ms (the suspended S1002
@@ -108,6 +113,7 @@ class ProjectionReport:
 
     rows : (k,) int
     gap_before, gap_after : (k,) [m]   their gaps along the normal before and after
+    target : (k,) [m]                  the gaps aimed at: gap_before clipped to ±TRIGGER
     iterations : int                   Newton iterations
     dq_norm : float                    max |δq| over the dofs (m or rad)
     dv_norm : float                    max |δv| (m/s or rad/s)
@@ -115,6 +121,7 @@ class ProjectionReport:
 
     rows: np.ndarray
     gap_before: np.ndarray
+    target: np.ndarray
     gap_after: np.ndarray
     iterations: int
     dq_norm: float
@@ -125,7 +132,7 @@ class GapProjector:
     """The end-of-step projection of one solver's model (constants made once).
 
     ``solver``: a :class:`~wheelrail_mj.solver.WheelRailSolver` (its public ``contact_gaps``,
-    ``vehicle``, ``s_hint``); ``m``: its model.
+    ``vehicle``, ``options``, ``flange_w_fixed``); ``m``: its model.
     """
 
     def __init__(self, solver: Any, m: mujoco.MjModel) -> None:
@@ -165,14 +172,12 @@ class GapProjector:
         if sc is not None and not self.at_risk(sc):
             return False
         solver = self.solver
-        s_hint = solver.s_hint  # the step's own arc lengths stay its record's (distance)
         mujoco.mj_kinematics(m, d)
         g, _, force = solver.contact_gaps(m, d, rows=False).stacked()
         carrying = force > 0.0
         near = ~carrying & (g >= 0.0) & (g < LANDING_WINDOW)
         if not (np.any(np.abs(g[carrying]) > TRIGGER) or np.any(g[~carrying] < -TRIGGER)
                 or near.any()):
-            solver.s_hint = s_hint
             return False
         mujoco.mj_comPos(m, d)
         g, J, force = solver.contact_gaps(m, d).stacked()
@@ -200,14 +205,18 @@ class GapProjector:
             landing &= beta * g + h * (J @ d.qvel + h * a_n) < 0.0
         S = np.flatnonzero(carrying | (g < 0.0) | landing)
         if S.size == 0 or not np.max(np.abs(g[S])) > TRIGGER:
-            solver.s_hint = s_hint
             return False
         g_before = g[S].copy()
+        # each row of S to the edge of the band |g| ≤ TRIGGER (a row inside it stays): the
+        # correction grows from zero at the band's edge, so a row that the stabilisation holds
+        # just beyond it is moved by that excess, not repeatedly by the whole band
+        target = np.clip(g_before, -TRIGGER, TRIGGER)
+        moved = g_before != target
         dq_max = 0.0
         it = 0
-        while it < MAX_ITERATIONS and np.max(np.abs(g[S])) > TOL:
+        while it < MAX_ITERATIONS and np.max(np.abs(g[S] - target)) > TOL:
             it += 1
-            dq_f = _min_norm(W_chol, J[S][:, free], J_eq, -g[S])
+            dq_f = _min_norm(W_chol, J[S][:, free], J_eq, target - g[S])
             self._dq[:] = 0.0
             self._dq[free] = dq_f
             dq_max = max(dq_max, float(np.max(np.abs(dq_f))))
@@ -220,20 +229,22 @@ class GapProjector:
                 g = np.full_like(g, np.nan)  # (the report's gap_after: unknown)
                 break
             g, J = g_new, J_new
-        # velocity: a carrying row that separates is brought to J v = 0, the other rows of S
-        # keep their normal velocity (an approach is the next step's impact, in its λ)
+        # velocity: a moved carrying row that separates faster than the next step's own
+        # stabilisation asks (J v = −β g / h at its new gap) is brought to that; the other rows
+        # of S keep their normal velocity (an approach is the next step's impact, in its λ)
         JS = J[S]
         vS = JS @ d.qvel
-        sep = carrying[S] & (vS > 0.0)
+        v_next = -beta * target / h
+        sep = moved & carrying[S] & (vS > v_next)
         dv_max = 0.0
         if sep.any():
-            dv_f = _min_norm(W_chol, JS[:, free], J_eq, np.where(sep, -vS, 0.0))
+            dv_f = _min_norm(W_chol, JS[:, free], J_eq, np.where(sep, v_next - vS, 0.0))
             d.qvel[free] += dv_f
             dv_max = float(np.max(np.abs(dv_f)))
-        solver.s_hint = s_hint
         self.corrected_steps += 1
-        self.last = ProjectionReport(rows=S, gap_before=g_before, gap_after=g[S].copy(),
-                                     iterations=it, dq_norm=dq_max, dv_norm=dv_max)
+        self.last = ProjectionReport(rows=S, gap_before=g_before, target=target,
+                                     gap_after=g[S].copy(), iterations=it, dq_norm=dq_max,
+                                     dv_norm=dv_max)
         return True
 
     def _metric(self, m: mujoco.MjModel, d: mujoco.MjData) -> tuple[np.ndarray, np.ndarray]:

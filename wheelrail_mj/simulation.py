@@ -75,8 +75,9 @@ class Simulation:
         it has one
     fast : the compiled per-step path (default); False: the straightforward numpy reference
         (same equations, round-off differences; ``benchmarks/bench_accuracy.py``)
-    gap_projection : close the carrying contacts' gaps at the end of a step where they exceed
-        10 µm (a flange impact; ``wheelrail_mj.gap_projection``, default); False: the plain step
+    gap_projection : bring the carrying contacts' gaps back within 10 µm at the end of a step
+        that leaves them beyond (a flange impact; ``wheelrail_mj.gap_projection``, default);
+        False: the plain step
     """
 
     def __init__(

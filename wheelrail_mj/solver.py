@@ -399,6 +399,12 @@ class SolverOptions:
     gap_projection: bool = True
 
 
+# What a contact search (_geometry, _pair_contacts) changes on the solver beyond its result:
+# restored after WheelRailSolver.contact_gaps
+_LOOK_STATE = ("s_hint", "_s_prev", "_frame_R", "warm", "_packed_now", "_pairs", "_pairs_prev",
+               "_second_fp", "normal_prev", "second_prev", "engaged")
+
+
 @dataclass
 class _Mechanics:
     """The mechanics functions and material data the step uses (pluggable for tests)."""
@@ -1110,30 +1116,39 @@ class WheelRailSolver:
         along the normal (h1 cos α, the measure whose rate J v is) and rows of the main
         contacts and of the two-point pairs' second contacts (1.14–1.15), with the last step's
         normal forces in the same identities (after a role switch of a pair). Needs
-        mj_kinematics, and mj_comPos for ``rows``; runs the contact search (its warm starts)."""
-        cp, R, origin, _, _ = self._geometry(d)
-        gap = np.asarray(cp.gap) / np.sqrt(1.0 + np.asarray(cp.tan_alpha) ** 2)
-        pairs = self._pairs
-        idx = np.zeros(0, dtype=np.intp) if pairs is None else np.flatnonzero(pairs.has_second)
-        Jn = J2 = None
-        if rows:
-            Qw = origin + self._to_world_vec(R, np.asarray(cp.Q))
-            nw = self._to_world_vec(R, np.asarray(cp.R)[:, 2, :])
-            jp, jr = self._jacobians(m, d)
-            rc = Qw - np.asarray(d.xipos)[self.carrier_body]
-            Jn = point_rows(jp[self._carrier_slot], jr[self._carrier_slot], rc,
-                            nw[:, None, :])[:, 0, :]
-        if idx.size and rows:
-            sec = self._second_rows(m, d, {"R": R, "origin": origin, "qvel": d.qvel})
-            gap2, J2 = np.array(sec["gap"]), np.array(sec["J"])
-        elif idx.size:
-            fp = self._second_fp
-            gap2 = np.asarray(fp.gap)[idx] / np.sqrt(1.0 + np.asarray(fp.tan_alpha)[idx] ** 2)
-        else:
-            gap2 = np.zeros(0)
-        return _gp.ContactGaps(gap=gap, rows=Jn, force=np.nan_to_num(self.normal_prev),
-                               second_wheel=idx, second_gap=gap2, second_rows=J2,
-                               second_force=np.array(self.second_prev[idx]))
+        mj_kinematics, and mj_comPos for ``rows``. A look, not a step: the contact search's
+        warm starts, hints and pairing state are left as they were (the next step's search
+        then runs as without it)."""
+        saved = [getattr(self, k, None) for k in _LOOK_STATE]
+        try:
+            cp, R, origin, _, _ = self._geometry(d)
+            gap = np.asarray(cp.gap) / np.sqrt(1.0 + np.asarray(cp.tan_alpha) ** 2)
+            pairs = self._pairs
+            idx = (np.zeros(0, dtype=np.intp) if pairs is None
+                   else np.flatnonzero(pairs.has_second))
+            Jn = J2 = None
+            if rows:
+                Qw = origin + self._to_world_vec(R, np.asarray(cp.Q))
+                nw = self._to_world_vec(R, np.asarray(cp.R)[:, 2, :])
+                jp, jr = self._jacobians(m, d)
+                rc = Qw - np.asarray(d.xipos)[self.carrier_body]
+                Jn = point_rows(jp[self._carrier_slot], jr[self._carrier_slot], rc,
+                                nw[:, None, :])[:, 0, :]
+            if idx.size and rows:
+                sec = self._second_rows(m, d, {"R": R, "origin": origin, "qvel": d.qvel})
+                gap2, J2 = np.array(sec["gap"]), np.array(sec["J"])
+            elif idx.size:
+                fp = self._second_fp
+                gap2 = (np.asarray(fp.gap)[idx]
+                        / np.sqrt(1.0 + np.asarray(fp.tan_alpha)[idx] ** 2))
+            else:
+                gap2 = np.zeros(0)
+            return _gp.ContactGaps(gap=gap, rows=Jn, force=np.nan_to_num(self.normal_prev),
+                                   second_wheel=idx, second_gap=gap2, second_rows=J2,
+                                   second_force=np.array(self.second_prev[idx]))
+        finally:
+            for k, v in zip(_LOOK_STATE, saved, strict=True):
+                setattr(self, k, v)
 
     def gap_rows(self, m: mujoco.MjModel, d: mujoco.MjData) -> tuple[np.ndarray, np.ndarray]:
         """Gaps h1 (n,) and constraint rows J_n (n, nv) at the current kinematics (needs
