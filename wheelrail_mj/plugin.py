@@ -113,6 +113,7 @@ class Layer:
         drive: bool = True,
         speed: float | None = None,
         fast: bool = True,
+        gap_projection: bool = True,
     ) -> None:
         self.vehicle = vehicle
         self.model: mujoco.MjModel = vehicle.model
@@ -120,7 +121,8 @@ class Layer:
         self.options = SolverOptions(normal=normal, creep_law=creep_law,
                                      implicit_creep=implicit_creep, on_lift=on_lift,
                                      flange=flange, two_point=two_point,
-                                     jump_correction=jump_correction, fast=fast)
+                                     jump_correction=jump_correction, fast=fast,
+                                     gap_projection=gap_projection)
         self.solver = WheelRailSolver(vehicle, self.options)
         self.drive = None
         if drive and getattr(vehicle, "drive", None) is not None:
@@ -275,6 +277,10 @@ class Layer:
             self.solver.finish(m, d)
         except DivergenceError as exc:
             self._stop_diverged(d, str(exc))
+        if self.solver.projected:
+            # the gap projection moved qpos (and qvel) after this mj_step's position and
+            # velocity stages: recompute them, the state Simulation.step's next mj_step1 sees
+            _position_and_velocity_stages(m, d)
         xf[rows] = written
 
     def _warning_count(self) -> int:

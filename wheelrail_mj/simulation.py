@@ -90,6 +90,9 @@ class Simulation:
         it has one
     fast : the compiled per-step path (default); False: the straightforward numpy reference
         (same equations, round-off differences; ``benchmarks/bench_accuracy.py``)
+    gap_projection : bring the carrying contacts' gaps back within 10 µm at the end of a step
+        that leaves them beyond (a flange impact; ``wheelrail_mj.gap_projection``, default);
+        False: the plain step
     """
 
     # the run's bookkeeping before run() sets it (summary.json: info())
@@ -117,6 +120,7 @@ class Simulation:
         callbacks: list | None = None,
         drive: bool = True,
         fast: bool = True,
+        gap_projection: bool = True,
     ) -> None:
         if isinstance(vehicle, (str, Path)):
             from wheelrail_mj.mjcf import load_vehicle
@@ -148,7 +152,7 @@ class Simulation:
         self.layer = Layer(vehicle, self.data, normal=normal, creep_law=creep_law,
                            implicit_creep=implicit_creep, on_lift=on_lift, flange=flange,
                            two_point=two_point, jump_correction=jump_correction, drive=drive,
-                           speed=self.speed, fast=fast)
+                           speed=self.speed, fast=fast, gap_projection=gap_projection)
         self.options = self.layer.options
         self.solver = self.layer.solver
         self.record_every = int(record_every)

@@ -144,6 +144,7 @@ import numpy as np
 
 from wheelrail_mj import _solver_jit as _jit
 from wheelrail_mj import _solver_sparse as _sp
+from wheelrail_mj import gap_projection as _gp
 from wheelrail_mj import geometry as _geometry_mod
 from wheelrail_mj import second_contact as _sc
 from wheelrail_mj.kernels.layout import O_ANGLE, O_NCAND, O_VALID
@@ -337,6 +338,15 @@ class SolverOptions:
     # fast=True: the compiled kernels of wheelrail_mj._solver_jit (same equations, round-off
     # differences); fast=False: the straightforward numpy path, kept as the reference.
     fast: bool = True
+    # position-level projection of the carrying rows' gaps at the end of the step
+    # (wheelrail_mj/gap_projection.py); False: the plain step
+    gap_projection: bool = True
+
+
+# What a contact search (_geometry, _pair_contacts) changes on the solver beyond its result:
+# restored after WheelRailSolver.contact_gaps
+_LOOK_STATE = ("s_hint", "_s_prev", "_frame_R", "warm", "_packed_now", "_pairs", "_pairs_prev",
+               "_second_fp", "normal_prev", "second_prev", "engaged")
 
 
 @dataclass
@@ -520,6 +530,7 @@ class WheelRailSolver:
         self.events: list[LiftEvent] = []
         self.stop_requested = False
         self.last: StepContact | None = None
+        self.projected = False  # whether the last finish() moved the state (gap projection)
         self._user_xfrc: np.ndarray | None = None
         # linearisation (analysis/stability.py): keep λ_prev (Hertz) and the engaged set fixed
         self.frozen = False
@@ -529,6 +540,7 @@ class WheelRailSolver:
         # h/τ of each wheel's stiffest creep mode in the last solve (creep_theta's Gershgorin
         # bound x; the jump correction's validity)
         self._creep_stiffness = np.zeros(n)
+        self.gap_projector: _gp.GapProjector | None = None
 
     def _mid_velocity(self, qvel: np.ndarray) -> np.ndarray:
         """``v_n ≈ 1.5 v_{n−1/2} − 0.5 v_{n−3/2}``: the velocity at the step's position time,
@@ -1093,8 +1105,50 @@ class WheelRailSolver:
                 f"dt = {m.opt.timestep:g} s: the step diverged; try a smaller --dt "
                 "(or implicit creep)"
             )
+        self.projected = bool(self.options.gap_projection and not self.frozen
+                              and _gp.after_step(self, m, d, sc))
         self.last = sc
         return sc
+
+    def contact_gaps(self, m: mujoco.MjModel, d: mujoco.MjData, rows: bool = True
+                     ) -> _gp.ContactGaps:
+        """The normal rows at the current kinematics, as the next step will see them: gaps
+        along the normal (h1 cos α, the measure whose rate J v is) and rows of the main
+        contacts and of the two-point pairs' second contacts (1.14–1.15), with the last step's
+        normal forces in the same identities (after a role switch of a pair). Needs
+        mj_kinematics, and mj_comPos for ``rows``. A look, not a step: the contact search's
+        warm starts, hints and pairing state are left as they were (the next step's search
+        then runs as without it)."""
+        saved = [getattr(self, k, None) for k in _LOOK_STATE]
+        try:
+            cp, R, origin, _, _ = self._geometry(d)
+            gap = np.asarray(cp.gap) / np.sqrt(1.0 + np.asarray(cp.tan_alpha) ** 2)
+            pairs = self._pairs
+            idx = (np.zeros(0, dtype=np.intp) if pairs is None
+                   else np.flatnonzero(pairs.has_second))
+            Jn = J2 = None
+            if rows:
+                Qw = origin + self._to_world_vec(R, np.asarray(cp.Q))
+                nw = self._to_world_vec(R, np.asarray(cp.R)[:, 2, :])
+                jp, jr = self._jacobians(m, d)
+                rc = Qw - np.asarray(d.xipos)[self.carrier_body]
+                Jn = point_rows(jp[self._carrier_slot], jr[self._carrier_slot], rc,
+                                nw[:, None, :])[:, 0, :]
+            if idx.size and rows:
+                sec = self._second_rows(m, d, StepFrame(R=R, origin=origin, qvel=d.qvel))
+                gap2, J2 = np.array(sec["gap"]), np.array(sec["J"])
+            elif idx.size:
+                fp = self._second_fp
+                gap2 = (np.asarray(fp.gap)[idx]
+                        / np.sqrt(1.0 + np.asarray(fp.tan_alpha)[idx] ** 2))
+            else:
+                gap2 = np.zeros(0)
+            return _gp.ContactGaps(gap=gap, rows=Jn, force=np.nan_to_num(self.normal_prev),
+                                   second_wheel=idx, second_gap=gap2, second_rows=J2,
+                                   second_force=np.array(self.second_prev[idx]))
+        finally:
+            for k, v in zip(_LOOK_STATE, saved, strict=True):
+                setattr(self, k, v)
 
     def gap_rows(self, m: mujoco.MjModel, d: mujoco.MjData) -> tuple[np.ndarray, np.ndarray]:
         """Gaps h1 (n,) and constraint rows J_n (n, nv) at the current kinematics (needs
