@@ -224,3 +224,28 @@ def test_delta_r_with_a_second_equilibrium_says_so():
             assert note == "" and 0.0 < t < 0.15
     assert np.isfinite(res.tan_gamma_e).sum() >= 5 and np.isnan(res.tan_gamma_e).sum() >= 1
     assert res.tan_gamma_e[0] == pytest.approx(0.15, rel=1e-3)
+
+
+def test_geometry_conicity_csv_notes_what_the_sweep_cannot_support(tmp_path, capsys):
+    """``wheelrail geometry``'s conicity.csv: a swing of amplitude ŷ spans y2 − y1 = 2ŷ inside
+    the sweep [−y_max, y_max], so no ŷ > y_max can be computed (EN 15302 Annex B needs Δr over
+    the whole swing): those rows are NaN with a note, the others a value and no note, one
+    summary line on stderr; and the file agrees with ``wheelrail conicity`` on the same Δr."""
+    out = tmp_path / "geo"
+    y_max = 0.004
+    assert main(["geometry", "--y-max", str(y_max), "--y-step", "0.0002", "--out",
+                 str(out)]) == 0
+    err = capsys.readouterr().err
+    assert "conicity.csv" in err and "leave the sweep" in err and "--y-max" in err
+    with open(out / "conicity.csv") as fh:
+        rows = list(csv.DictReader(fh))
+    amp = np.array([float(r["amplitude_m"]) for r in rows])
+    tg = np.array([float(r["tan_gamma_e"]) for r in rows])
+    notes = [r["note"] for r in rows]
+    assert len(rows) == 66
+    assert np.all(np.isnan(tg[amp > y_max + 1e-12]))
+    assert all(bool(n) == bool(np.isnan(t)) for n, t in zip(notes, tg, strict=True))
+    assert np.isfinite(tg[amp <= 0.003]).all()  # S1002/UIC60 at ±4 mm: tread contact only
+    assert main(["conicity", "--delta-r", str(out / "geometry.csv")]) == 0
+    direct = list(csv.DictReader(capsys.readouterr().out.splitlines()))
+    np.testing.assert_array_equal([float(r["tan_gamma_e"]) for r in direct], tg)

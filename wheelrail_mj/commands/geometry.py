@@ -2,14 +2,17 @@
 
 Writes ``DIR/geometry.csv`` (one row per lateral displacement ``y_m``, positive toward the RIGHT
 rail, ``delta_r_m = r_left − r_right``; docs/conventions.md "Exception"), ``DIR/jumps.csv``,
-``DIR/conicity.csv`` (EN 15302 Annex B, ``amplitude_m, tan_gamma_e``) and ``DIR/geometry.png``
-(the Δr curve with the contact jumps marked, and the contact points on the two profiles).
+``DIR/conicity.csv`` (EN 15302 Annex B, ``amplitude_m, tan_gamma_e, note``: NaN with a note, as
+``wheelrail conicity`` writes it, where the swing of an amplitude leaves the sweep) and
+``DIR/geometry.png`` (the Δr curve with the contact jumps marked, and the contact points on the
+two profiles).
 """
 
 from __future__ import annotations
 
 import argparse
 import math
+import sys
 import warnings
 from pathlib import Path
 
@@ -95,7 +98,7 @@ def _print_findings(wheel, rail) -> None:
 
 def run(args: argparse.Namespace) -> int:
     from wheelrail_mj.cli import CommandError
-    from wheelrail_mj.conicity import DEFAULT_AMPLITUDES, equivalent_conicity
+    from wheelrail_mj.conicity import conicity_analysis
     from wheelrail_mj.wheelset import kinematic_analysis, wheelset_setup
 
     _check(args)
@@ -131,18 +134,38 @@ def run(args: argparse.Namespace) -> int:
         for j in kin.jumps:
             fh.write(f"{j.y:.9e},{j.side},{j.s_before:.9e},{j.s_after:.9e},"
                      f"{j.delta_r_before:.9e},{j.delta_r_after:.9e}\n")
-    tg = equivalent_conicity(kin.y, kin.delta_r, DEFAULT_AMPLITUDES)
-    np.savetxt(out / "conicity.csv", np.stack([DEFAULT_AMPLITUDES, tg], axis=1), delimiter=",",
-               fmt="%.6g", header="amplitude_m,tan_gamma_e", comments="")
+    try:
+        con = conicity_analysis(kin.y, kin.delta_r)
+    except ValueError as exc:
+        raise CommandError(f"equivalent conicity of the sweep: {exc}") from None
+    tg = con.tan_gamma_e
+    _write_conicity(out / "conicity.csv", con)
     _plot(kin, out / "geometry.png", args)
-    i3 = int(np.argmin(np.abs(DEFAULT_AMPLITUDES - 0.003)))
+    i3 = int(np.argmin(np.abs(con.amplitude - 0.003)))
     print(f"wheelrail geometry: {wheel.name} on {rail.name} {args.inclination}, gauge "
           f"{args.gauge} m, flange-back {args.flange_back} m, r0 {args.r0} m: {y.size} poses, "
           f"{len(kin.jumps)} contact jumps at y = "
           + ", ".join(f"{j.y * 1e3:+.3f} mm ({j.side})" for j in kin.jumps)
           + f"; tan γe(3 mm) = {tg[i3]:.4f}; wrote {out}/geometry.csv, conicity.csv, jumps.csv, "
           "geometry.png")
+    missing = [a for a, note in zip(con.amplitude, con.notes, strict=True) if note]
+    if missing:
+        print(f"wheelrail geometry: conicity.csv: {len(missing)} of {con.amplitude.size} "
+              f"amplitudes (from {min(missing) * 1e3:.4g} mm) leave the sweep, which supports "
+              f"amplitudes up to {con.max_amplitude * 1e3:.4g} mm: NaN there (see the note "
+              "column); give a larger --y-max to compute them", file=sys.stderr)
     return 0
+
+
+def _write_conicity(path: Path, con) -> None:
+    """``amplitude_m, tan_gamma_e, note`` (the columns of ``wheelrail conicity``)."""
+    import csv
+
+    with open(path, "w", newline="") as fh:
+        w = csv.writer(fh, lineterminator="\n")
+        w.writerow(["amplitude_m", "tan_gamma_e", "note"])
+        for a, t, note in zip(con.amplitude, con.tan_gamma_e, con.notes, strict=True):
+            w.writerow([f"{a:.6g}", f"{t:.6g}", note])
 
 
 def _plot(kin, path: Path, args: argparse.Namespace) -> None:
