@@ -5,7 +5,7 @@ The Tramway 2000 (models/tramway2000/scene.xml: 20 m straight, 15 m clothoid, R 
 recorded against distance. Writes under ``--out`` (default renders/tramway_curving):
 ``attack_angles.png`` (fig. 1.18 analogue: BAS 2000 wheels against B4x4 wheels),
 ``attack_angles.csv`` (peak and steady |attack angle| per bogie and the B4x4 / BAS 2000 ratios),
-``results.npz`` / ``summary.json`` of the run, and prints the table.
+``records.bin`` + ``records.json`` / ``summary.json`` of the run, and prints the table.
 
     .venv/bin/python benchmarks/study_tramway_curving.py [--radius 30] [--speed 5] [--out DIR]
 """

@@ -226,7 +226,8 @@ def curve_entry(
     duration : simulated time [s]; default: until the vehicle's rear is ``steady_length`` m
         into the curve's last part (the track length minus the vehicle's half length, over V)
     steady_length : [m] of the curve, at its end, where the steady attack angle is averaged
-    out : optional folder for results.npz / summary.json
+    out : optional folder for the streamed records (records.bin + records.json) and
+        summary.json
     """
     from wheelrail_mj.simulation import Simulation
 
