@@ -158,8 +158,8 @@ def test_two_runs_identical(tmp_path):
 
 
 def test_interrupted_run_leaves_readable_results(tmp_path):
-    """Ctrl-C during a run (KeyboardInterrupt from a callback) streams records.bin + records.json and
-    summary.json with the rows so far."""
+    """Ctrl-C during a run (KeyboardInterrupt from a callback) leaves records.bin, records.json
+    and summary.json with the rows so far."""
     from wheelrail_mj.results import Results
 
     def interrupt(sim):
