@@ -328,3 +328,46 @@ def test_legacy_npz_still_loads(tmp_path):
     (tmp_path / "summary.json").write_text(json.dumps({"events": [], "stopped": None}))
     r = Results.load(tmp_path)
     assert r.wheel_names == ["L", "R"] and r.normal_force.shape == (3, 2)
+
+
+# ------------------------------------------------------------------ exit status of a divergence
+def test_cli_divergence_is_one_line_with_status_1(tmp_path, monkeypatch, capsys):
+    """``wheelrail run`` whose step diverges (MuJoCo resets a state made huge at t = 0.02 s, the
+    path of test_mujoco_reset_is_a_divergence): exit status 1 (a run that failed, not argparse's
+    usage status 2), one line naming the divergence, dt and the folder, the rows kept."""
+    monkeypatch.chdir(tmp_path)  # MuJoCo writes its warning to MUJOCO_LOG.TXT in the cwd
+    from wheelrail_mj.commands import run as run_cmd
+
+    offset = run_cmd.offset_lateral
+
+    def offset_then_blow_up(sim, dy):
+        offset(sim, dy)
+        sim.callbacks.append(lambda s: s.data.time > 0.02 and s.data.qpos.__setitem__(3, 1e20))
+
+    monkeypatch.setattr(run_cmd, "offset_lateral", offset_then_blow_up)
+    out = tmp_path / "run"
+    rc = main(["run", str(SUSPENDED), "--speed", "20", "--duration", "0.2", "--lateral",
+               "0.001", "--no-plots", "--out", str(out)])
+    err = capsys.readouterr().err
+    assert rc == 1, err
+    lines = err.strip().splitlines()
+    assert "Traceback" not in err and len(lines) == 1, err
+    assert "diverged" in lines[0] and "dt = 0.001 s" in lines[0] and str(out) in lines[0]
+    r = Results.load(out)
+    assert r.info["status"] == "diverged" and not r.info["complete"] and len(r.time) >= 20
+
+
+def test_divergence_in_any_command_is_status_1(monkeypatch, capsys):
+    """A DivergenceError out of a command that does not catch it itself (demo, compare) is the
+    same one line and status 1."""
+    from wheelrail_mj.commands import demo
+    from wheelrail_mj.solver import DivergenceError
+
+    def diverge(args):
+        raise DivergenceError("normal forces not finite at t = 0.5 s")
+
+    monkeypatch.setattr(demo, "run", diverge)
+    assert main(["demo", "--quick"]) == 1
+    err = capsys.readouterr().err
+    assert err.strip() == ("wheelrail demo: the run diverged: normal forces not finite at "
+                           "t = 0.5 s")

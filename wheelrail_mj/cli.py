@@ -4,11 +4,13 @@ Each command lives in ``wheelrail_mj/commands/<name>.py`` and provides ``add_arg
 and ``run(args) -> int``; modules are imported only for the command that runs, so ``wheelrail
 --help`` and light commands start fast.
 
-Every command-line error is one line on stderr naming the argument, the value and the fix, with
-exit status 2 (as argparse's own): the argument types below check each value while parsing,
-before any work, and :class:`CommandError` / ``ValueError`` from a command are printed the same
-way. An interrupted run exits 130 (SIGINT) or 143 (SIGTERM) with one line saying where its
-partial results are.
+Exit statuses: 0 done; 2 a command-line error, one line on stderr naming the argument, the
+value and the fix (as argparse's own status: the argument types below check each value while
+parsing, before any work, and :class:`CommandError` / ``ValueError`` from a command are printed
+the same way); 1 a run that started and failed (a divergence, :class:`RunFailed`, or a write
+error such as a full disk), one line saying why and where the results so far are, marked
+incomplete; 130 (SIGINT) or 143 (SIGTERM) an interrupted run, one line saying where its partial
+results are.
 """
 
 from __future__ import annotations
@@ -34,11 +36,15 @@ COMMANDS: dict[str, tuple[str, str]] = {
     "compare": ("wheelrail_mj.commands.compare", "equality vs injected vs native MuJoCo contact"),
 }
 EXIT_USAGE = 2  # argparse's status for a command-line error
-EXIT_FAILED = 1  # a run that failed after it started (a write error)
+EXIT_FAILED = 1  # a run that failed after it started (a divergence, a write error)
 
 
 class CommandError(Exception):
     """A user-facing error: printed as one line, exit status 2."""
+
+
+class RunFailed(Exception):
+    """A run that started and failed (a divergence): printed as one line, exit status 1."""
 
 
 class _Parser(argparse.ArgumentParser):
@@ -131,8 +137,19 @@ def main(argv: list[str] | None = None) -> int:
     except (CommandError, ValueError, FileNotFoundError) as exc:
         print(f"{prefix}: error: {exc}", file=sys.stderr)
         return EXIT_USAGE
+    except RunFailed as exc:
+        print(f"{prefix}: {exc}", file=sys.stderr)
+        return EXIT_FAILED
     except KeyboardInterrupt as exc:
         return _interrupted(prefix, exc)
+    except RuntimeError as exc:
+        # a divergence in a command that does not catch it (demo, compare); the solver module
+        # is loaded whenever one can have been raised
+        solver = sys.modules.get("wheelrail_mj.solver")
+        if solver is None or not isinstance(exc, solver.DivergenceError):
+            raise
+        print(f"{prefix}: the run diverged: {exc}", file=sys.stderr)
+        return EXIT_FAILED
     except OSError as exc:  # a write failing during the run (a full disk): results so far kept
         print(f"{prefix}: error: {exc}; what was written before is kept and marked incomplete",
               file=sys.stderr)

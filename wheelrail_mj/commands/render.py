@@ -91,7 +91,7 @@ def run(args: argparse.Namespace) -> int:
 
 
 def _simulate(args: argparse.Namespace, path: Path, out: Path, folder) -> int:
-    from wheelrail_mj.cli import CommandError
+    from wheelrail_mj.cli import CommandError, RunFailed
     from wheelrail_mj.render import Overlay, RenderError, RenderUnavailable, VideoRecorder
     from wheelrail_mj.simulation import Simulation
     from wheelrail_mj.solver import DivergenceError
@@ -128,7 +128,8 @@ def _simulate(args: argparse.Namespace, path: Path, out: Path, folder) -> int:
     try:
         res = sim.run(args.duration, progress=True, out=folder)
     except DivergenceError as exc:
-        raise CommandError(f"{exc} (results so far in {results_dir})") from exc
+        raise RunFailed(f"the run diverged: {exc}; the results so far, marked incomplete, "
+                        f"are in {results_dir}") from exc
     finally:
         if rec is not None and rec.frames:
             rec.write(out)

@@ -69,7 +69,7 @@ def run(args: argparse.Namespace) -> int:
 
 
 def _run(args: argparse.Namespace, path: Path, folder) -> int:
-    from wheelrail_mj.cli import CommandError
+    from wheelrail_mj.cli import RunFailed
     from wheelrail_mj.simulation import Simulation
     from wheelrail_mj.solver import DivergenceError
 
@@ -88,7 +88,8 @@ def _run(args: argparse.Namespace, path: Path, folder) -> int:
     try:
         res = sim.run(args.duration, progress=True, out=folder)
     except DivergenceError as exc:
-        raise CommandError(f"{exc} (results so far, marked incomplete, in {out})") from exc
+        raise RunFailed(f"the run diverged: {exc}; the results so far, marked incomplete, "
+                        f"are in {out}") from exc
     finally:
         if rec is not None:
             if rec.frames:
