@@ -78,6 +78,27 @@ CASES = [
     (["compare", MODEL, "--duration", "nan", "--out", "x"], "--duration"),
     (["compare", MODEL, "--dt-native", "-1", "--out", "x"], "--dt-native"),
     (["compare", MODEL, "--out", FILE], "not a folder"),
+    # speeds beyond any wheeled train (160.3 m/s record): a km/h slip or a typo
+    (["demo", "--speed", "1e5"], "--speed"),
+    (["creep-curves", "--speed", "300"], "--speed"),
+    (["run", MODEL, "--speed", "1e6", "--out", "x"], "--speed"),
+    (["render", MODEL, "--speed", "-250", "--out", "x.mp4"], "--speed"),
+    (["view", MODEL, "--speed", "1e4"], "--speed"),
+    (["compare", MODEL, "--speed", "360", "--out", "x"], "--speed"),
+    # a model that is no MJCF file (MuJoCo chooses its reader by the .xml suffix)
+    (["run", FILE, "--out", "x"], "not an MJCF file"),
+    (["render", FILE, "--out", "x.mp4"], "not an MJCF file"),
+    (["view", FILE], "not an MJCF file"),
+    (["compare", FILE, "--out", "x"], "not an MJCF file"),
+    # options the cases above left out
+    (["run", MODEL, "--track", "garbage", "--out", "x"], "garbage"),
+    (["run", MODEL, "--track", "curve L=100 R=0", "--out", "x"], "'R'"),
+    (["run", MODEL, "--normal", "foo", "--out", "x"], "--normal"),
+    (["run", MODEL, "--on-lift", "foo", "--out", "x"], "--on-lift"),
+    (["compare", MODEL, "--modes", "equality,foo", "--out", "x"], "foo"),
+    (["creep-curves", "--mu", "nan"], "--mu"),
+    (["geometry", "--wheel", FILE], "unknown profile file type"),
+    (["geometry", "--inclination", "1:0"], "inclination"),
 ]
 
 

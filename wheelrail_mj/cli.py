@@ -87,6 +87,14 @@ def bounded(lo: float, hi: float, unit: str = "") -> Callable[[str], float]:
                    f"a number from {lo:g} to {hi:g}{u}")
 
 
+# [m/s] no wheeled train has gone faster than 160.3 m/s (574.8 km/h, TGV V150, 2007): a larger
+# speed is a unit slip (km/h) or a typo, and would run with a time step far too large
+SPEED_MAX = 200.0
+speed = bounded(-SPEED_MAX, SPEED_MAX, "m/s")
+forward_speed = number(f"in (0, {SPEED_MAX:g}] m/s", lambda v: 0 < v <= SPEED_MAX,
+                       f"a speed > 0 and ≤ {SPEED_MAX:g} m/s (km/h / 3.6)")
+
+
 def positive_int(text: str) -> int:
     try:
         v = int(text)
@@ -104,6 +112,16 @@ def existing_file(text: str) -> Path:
         what = "a folder" if p.is_dir() else "no such file"
         raise argparse.ArgumentTypeError(f"{text!r}: {what}; fix: give the path of an existing "
                                          "file")
+    return p
+
+
+def mjcf_file(text: str) -> Path:
+    """An existing ``.xml`` file (MuJoCo picks its MJCF reader by the suffix)."""
+    p = existing_file(text)
+    if p.suffix.lower() != ".xml":
+        raise argparse.ArgumentTypeError(f"{text!r}: not an MJCF file (MuJoCo reads MJCF from "
+                                         "a .xml file); fix: give the vehicle's or scene's "
+                                         ".xml file")
     return p
 
 

@@ -18,6 +18,7 @@ used by another run: an ``fcntl`` lock; not holding an earlier run's results unl
 
 from __future__ import annotations
 
+import contextlib
 import fcntl
 import json
 import math
@@ -224,6 +225,7 @@ class OutputFolder:
         self.path = Path(path)
         self.users = 1
         self._fd: int | None = None
+        self._created = not self.path.exists()  # removed on close if the run wrote nothing
         p = check_folder(self.path)
         try:
             fd = os.open(p / LOCK, os.O_RDWR | os.O_CREAT, 0o644)
@@ -274,13 +276,26 @@ class OutputFolder:
                 f.write(Path(q).name + "\n")
 
     def close(self) -> None:
-        """Release one claim; the lock goes with the last."""
+        """Release one claim; the lock goes with the last. A folder this claim created and
+        nothing wrote into (the command failed before its run: a bad model or track) is
+        removed again, so an error leaves no empty output folder behind."""
         self.users -= 1
         if self.users > 0 or self._fd is None:
             return
         OutputFolder._held.pop(self.path.resolve(), None)
+        unused = False
+        if self._created:
+            try:
+                unused = set(os.listdir(self.path)) <= {LOCK}
+                if unused:
+                    (self.path / LOCK).unlink()  # while still locked: no other run holds it
+            except OSError:
+                unused = False
         os.close(self._fd)
         self._fd = None
+        if unused:
+            with contextlib.suppress(OSError):  # another run may have begun writing it
+                self.path.rmdir()
 
     def __enter__(self) -> OutputFolder:
         return self

@@ -79,12 +79,12 @@ def _gap_carrying(series: dict) -> np.ndarray:
     return np.asarray(series["normal_force"]) > 0
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
-    from wheelrail_mj.cli import existing_file, finite, positive
+    from wheelrail_mj.cli import finite, mjcf_file, positive, speed
 
-    p.add_argument("model", type=existing_file,
+    p.add_argument("model", type=mjcf_file,
                    help="annotated MJCF file (docs/mjcf_annotations.md)")
     p.add_argument("--track", default=None, help="track layout overriding the model's")
-    p.add_argument("--speed", type=finite, default=None, help="forward speed [m/s]")
+    p.add_argument("--speed", type=speed, default=None, help="forward speed [m/s]")
     p.add_argument("--duration", type=positive, default=2.0, help="simulated time [s]")
     p.add_argument("--dt", type=positive, default=1e-3, help="time step of equality/contact [s]")
     p.add_argument(

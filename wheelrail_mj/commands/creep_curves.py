@@ -18,7 +18,7 @@ POINTS_MAX = 100_000  # per ramp: more says nothing the figure can show
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
-    from wheelrail_mj.cli import bounded, positive, positive_int, positive_or_inf
+    from wheelrail_mj.cli import bounded, forward_speed, positive_int, positive_or_inf
 
     p.add_argument("--out", default="renders/creep_curves", help="output folder")
     p.add_argument("--fn", type=bounded(1e-9, FN_MAX, "N"), default=8.0e4,
@@ -28,7 +28,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--r-rail-transverse", type=positive_or_inf, default=0.30,
                    help="rail crown [m]")
     p.add_argument("--mu", type=bounded(1e-6, 2.0), default=0.3)
-    p.add_argument("--speed", type=positive, default=30.0,
+    p.add_argument("--speed", type=forward_speed, default=30.0,
                    help="forward speed [m/s] for Polach's falling friction")
     p.add_argument("--xi-max", type=bounded(1e-9, 1.0), default=0.01,
                    help="end of the ξx and ξy ramps")

@@ -58,7 +58,7 @@ RADIUS_MIN, RADIUS_MAX = 10.0, 1e5  # [m] tighter than any tram curve .. practic
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
-    from wheelrail_mj.cli import bounded, positive
+    from wheelrail_mj.cli import bounded, forward_speed
 
     p.add_argument("--out", default="renders/demo", help="output folder")
     p.add_argument("--overwrite", action="store_true",
@@ -67,7 +67,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
                    help="a short entry (seconds): checks the whole chain, not the experiment")
     p.add_argument("--radius", type=bounded(RADIUS_MIN, RADIUS_MAX, "m"), default=DEFAULT_RADIUS,
                    help="curve radius [m] (seed §1.4.4: a tight urban curve, 25-50 m)")
-    p.add_argument("--speed", type=positive, default=DEFAULT_SPEED, help="[m/s]")
+    p.add_argument("--speed", type=forward_speed, default=DEFAULT_SPEED, help="[m/s]")
     p.add_argument("--no-video", action="store_true", help="skip the mp4")
 
 

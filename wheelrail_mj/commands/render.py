@@ -19,12 +19,12 @@ import numpy as np
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
-    from wheelrail_mj.cli import existing_file, finite, positive, positive_int
+    from wheelrail_mj.cli import mjcf_file, positive, positive_int, speed
 
-    p.add_argument("model", type=existing_file,
+    p.add_argument("model", type=mjcf_file,
                    help="annotated MJCF file (docs/mjcf_annotations.md)")
     p.add_argument("--track", default=None, help="track layout overriding the model's")
-    p.add_argument("--speed", type=finite, default=None, help="forward speed [m/s]")
+    p.add_argument("--speed", type=speed, default=None, help="forward speed [m/s]")
     p.add_argument("--duration", type=positive, default=3.0, help="simulated time [s]")
     p.add_argument("--dt", type=positive, default=1e-3, help="time step [s]")
     p.add_argument("--fps", type=positive, default=30.0, help="video frame rate [1/s]")

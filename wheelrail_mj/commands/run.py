@@ -20,13 +20,13 @@ MAX_LATERAL = 0.05  # [m] an initial offset beyond the flangeway clearance (~±8
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
-    from wheelrail_mj.cli import existing_file, finite, positive, positive_int
+    from wheelrail_mj.cli import finite, mjcf_file, positive, positive_int, speed
 
-    p.add_argument("model", type=existing_file,
+    p.add_argument("model", type=mjcf_file,
                    help="annotated MJCF file (docs/mjcf_annotations.md)")
     p.add_argument("--track", default=None, help="track layout overriding the model's, e.g. "
                    "\"straight L=50; transition L=40 R=300 cant=0.1; curve L=200 R=300 cant=0.1\"")
-    p.add_argument("--speed", type=finite, default=None, help="forward speed [m/s]")
+    p.add_argument("--speed", type=speed, default=None, help="forward speed [m/s]")
     p.add_argument("--duration", type=positive, default=2.0, help="simulated time [s]")
     p.add_argument("--dt", type=positive, default=1e-3, help="time step [s]")
     p.add_argument("--normal", choices=("equality", "contact"), default="equality",

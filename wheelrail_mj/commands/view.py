@@ -33,12 +33,12 @@ LEADING_MASS = 0.5  # a body of this fraction of the heaviest one's mass can lea
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
-    from wheelrail_mj.cli import existing_file, finite, positive, positive_or_inf
+    from wheelrail_mj.cli import mjcf_file, positive, positive_or_inf, speed
 
-    p.add_argument("model", type=existing_file,
+    p.add_argument("model", type=mjcf_file,
                    help="annotated MJCF file (docs/mjcf_annotations.md)")
     p.add_argument("--track", default=None, help="track layout overriding the model's")
-    p.add_argument("--speed", type=finite, default=None, help="forward speed [m/s]")
+    p.add_argument("--speed", type=speed, default=None, help="forward speed [m/s]")
     p.add_argument("--dt", type=positive, default=1e-3, help="time step [s]")
     p.add_argument("--duration", type=positive_or_inf, default=float("inf"),
                    help="simulated time [s]")
