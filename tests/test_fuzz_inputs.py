@@ -198,3 +198,37 @@ def test_mjcf_annotation_parser_survives_damaged_annotations(tmp_path):
         except Exception as e:
             raise AssertionError(f"{path} ({op}): {type(e).__name__}: {e}") from e
     assert outcomes["ok"] > 0 and outcomes["error"] > 0, outcomes
+
+
+def _delta_r_csv() -> bytes:
+    """The EN 15302 E1 Δr table (tests/reference) in the ``y_m, delta_r_m`` columns."""
+    ref = Path(__file__).resolve().parent / "reference" / "en15302_caseE1_delta_r_function.csv"
+    d = np.loadtxt(ref, delimiter=",", skiprows=1) * MM
+    return ("y_m,delta_r_m\n" + "\n".join(f"{a:.6e},{b:.6e}" for a, b in d) + "\n").encode()
+
+
+def test_conicity_table_reader_survives_damaged_files(tmp_path, capsys):
+    """``wheelrail conicity`` on damaged Δr tables: status 0 with a table, or status 2 with
+    one line naming the file; never an exception out of the command."""
+    from wheelrail_mj.cli import main
+
+    original = _delta_r_csv()
+    rng = np.random.default_rng(15302)
+    outcomes = {0: 0, 2: 0}
+    for case in range(60):
+        op, data = _mutate(original, rng)
+        path = tmp_path / f"{case:03d}_{op}_dr.csv"
+        path.write_bytes(data)
+        try:
+            rc = main(["conicity", "--delta-r", str(path), "--amplitudes", "0.002", "0.003"])
+        except Exception as e:
+            raise AssertionError(f"{path} ({op}): {type(e).__name__}: {e}") from e
+        captured = capsys.readouterr()
+        assert rc in outcomes, (path, captured.err)
+        if rc == 2:
+            lines = captured.err.strip().splitlines()
+            assert len(lines) == 1 and str(path) in lines[0], (path, captured.err)
+        else:
+            assert captured.out.startswith("amplitude_m,tan_gamma_e,note"), path
+        outcomes[rc] += 1
+    assert outcomes[0] > 0 and outcomes[2] > 0, outcomes
