@@ -371,3 +371,23 @@ def test_divergence_in_any_command_is_status_1(monkeypatch, capsys):
     err = capsys.readouterr().err
     assert err.strip() == ("wheelrail demo: the run diverged: normal forces not finite at "
                            "t = 0.5 s")
+
+
+def test_a_finished_run_holds_no_file_open(tmp_path):
+    """After ``run(out=...)`` returns (and after a continuation into the same folder), no file
+    descriptor of the process points at records.bin: a script running many simulations does
+    not run out of descriptors, and the rows are all on disk."""
+    from wheelrail_mj.simulation import Simulation
+
+    def open_records() -> int:
+        fds = Path("/proc/self/fd")
+        return sum(1 for fd in fds.iterdir()
+                   if os.path.realpath(fd).endswith(results_mod.RECORDS))
+
+    sim = Simulation(SUSPENDED, speed=20.0)
+    sim.run(0.05, progress=False, out=tmp_path / "run")
+    assert open_records() == 0
+    sim.run(0.05, progress=False, out=tmp_path / "run")  # continued: appended, closed again
+    assert open_records() == 0
+    r = Results.load(tmp_path / "run")
+    assert len(r.time) == 100 and np.all(np.diff(r.time) > 0)

@@ -344,7 +344,7 @@ class Recorder:
         if self._i > self._done:
             block = self._buf[self._done: self._i]
             if self._file is not None:
-                self._file.write(block.tobytes())
+                self._stream().write(block.tobytes())
             else:
                 self._chunks.append(block.copy())
             self._done = self._i
@@ -373,8 +373,11 @@ class Recorder:
         leaves no temporary file behind."""
         if self._file is None:
             return
-        self._write_pending()
-        os.fsync(self._file.fileno())
+        try:
+            self._write_pending()
+            os.fsync(self._stream().fileno())
+        finally:
+            self._file.close()  # reopened for appending by the next write: none is held
         summary = dict(info)
         summary["events"] = list(events)
         summary["records"] = self.k
@@ -382,6 +385,12 @@ class Recorder:
         summary["fields"] = FIELD_DOC
         _atomic_write(self.folder / SUMMARY,
                       json.dumps(summary, indent=2, default=_json_default))
+
+    def _stream(self):
+        """``records.bin``, open for appending (a flush closes it)."""
+        if self._file.closed:
+            self._file = open(self.folder / RECORDS, "ab", buffering=0)  # noqa: SIM115
+        return self._file
 
     def close(self) -> None:
         if self._file is not None:
