@@ -233,6 +233,24 @@ def test_read_only_folder_is_refused(tmp_path):
         ro.chmod(0o700)
 
 
+def test_read_only_file_system_is_refused_before_work(tmp_path, monkeypatch, capsys):
+    """The read-only case for any user, root included (root writes through permissions, so the
+    test above skips there): writes failing with EROFS, as on a read-only mount, are one line
+    naming the folder, the reason and the fix, status 2, before the model is loaded."""
+    import errno
+
+    def read_only(self, data):  # noqa: ARG001
+        raise OSError(errno.EROFS, os.strerror(errno.EROFS), str(self))
+
+    monkeypatch.setattr(Path, "write_bytes", read_only)
+    out = tmp_path / "ro"
+    with pytest.raises(OutputError, match=r"ro: cannot create or write the folder \(Read-only"):
+        OutputFolder(out)
+    rc = main(["run", str(SUSPENDED), "--out", str(out)])
+    err = capsys.readouterr().err.strip().splitlines()
+    assert rc == 2 and len(err) == 1 and "Read-only file system" in err[0] and "fix" in err[0]
+
+
 def test_second_run_into_a_used_folder(tmp_path, capsys):
     """Refused unless --overwrite, which clears the first run's files (its plots too)."""
     out = tmp_path / "run"
