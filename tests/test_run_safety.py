@@ -397,10 +397,13 @@ def test_a_finished_run_holds_no_file_open(tmp_path):
     not run out of descriptors, and the rows are all on disk."""
     from wheelrail_mj.simulation import Simulation
 
+    records = os.path.realpath(tmp_path / "run" / results_mod.RECORDS)
+
     def open_records() -> int:
+        # this run's file only (the Results a run returns memory-maps it, which holds a
+        # descriptor while those Results live: dropped here at once)
         fds = Path("/proc/self/fd")
-        return sum(1 for fd in fds.iterdir()
-                   if os.path.realpath(fd).endswith(results_mod.RECORDS))
+        return sum(1 for fd in fds.iterdir() if os.path.realpath(fd) == records)
 
     sim = Simulation(SUSPENDED, speed=20.0)
     sim.run(0.05, progress=False, out=tmp_path / "run")

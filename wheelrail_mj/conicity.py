@@ -36,6 +36,7 @@ in the other orientation (e.g. ``wheelrail geometry``'s ``y`` positive toward th
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import cache
 
 import numpy as np
 from scipy.optimize import brentq
@@ -57,6 +58,16 @@ def _antiderivative(y: np.ndarray, dr: np.ndarray):
         return cum[i] + dr[i] * d + 0.5 * slope[i] * d * d
 
     return S
+
+
+@cache
+def _gauss_legendre(n: int) -> tuple[np.ndarray, np.ndarray]:
+    """Gauss–Legendre nodes and weights on (−1, 1), computed once per n (numpy's ``leggauss``
+    solves an n × n eigenproblem: 0.1 s for n = 400, over a second on a loaded machine)."""
+    nodes, weights = np.polynomial.legendre.leggauss(n)
+    nodes.setflags(write=False)
+    weights.setflags(write=False)
+    return nodes, weights
 
 
 @dataclass(frozen=True)
@@ -178,7 +189,7 @@ def conicity_analysis(
     y_min = float(fine[wells[np.argmin(np.abs(fine[wells]))]] if wells.size
                   else fine[np.argmin(s_fine)])
     a_max, end = _max_amplitude(y, S, y_min)
-    nodes, weights = np.polynomial.legendre.leggauss(GAUSS_POINTS)
+    nodes, weights = _gauss_legendre(GAUSS_POINTS)
     theta = 0.5 * np.pi * (nodes + 1.0)  # θ in (0, π)
     wt = 0.5 * np.pi * weights
     out = np.full(amp.shape, np.nan)
