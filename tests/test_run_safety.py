@@ -233,6 +233,24 @@ def test_read_only_folder_is_refused(tmp_path):
         ro.chmod(0o700)
 
 
+def test_read_only_file_system_is_refused_before_work(tmp_path, monkeypatch, capsys):
+    """The read-only case for any user, root included (root writes through permissions, so the
+    test above skips there): writes failing with EROFS, as on a read-only mount, are one line
+    naming the folder, the reason and the fix, status 2, before the model is loaded."""
+    import errno
+
+    def read_only(self, data):  # noqa: ARG001
+        raise OSError(errno.EROFS, os.strerror(errno.EROFS), str(self))
+
+    monkeypatch.setattr(Path, "write_bytes", read_only)
+    out = tmp_path / "ro"
+    with pytest.raises(OutputError, match=r"ro: cannot create or write the folder \(Read-only"):
+        OutputFolder(out)
+    rc = main(["run", str(SUSPENDED), "--out", str(out)])
+    err = capsys.readouterr().err.strip().splitlines()
+    assert rc == 2 and len(err) == 1 and "Read-only file system" in err[0] and "fix" in err[0]
+
+
 def test_second_run_into_a_used_folder(tmp_path, capsys):
     """Refused unless --overwrite, which clears the first run's files (its plots too)."""
     out = tmp_path / "run"
@@ -328,3 +346,69 @@ def test_legacy_npz_still_loads(tmp_path):
     (tmp_path / "summary.json").write_text(json.dumps({"events": [], "stopped": None}))
     r = Results.load(tmp_path)
     assert r.wheel_names == ["L", "R"] and r.normal_force.shape == (3, 2)
+
+
+# ------------------------------------------------------------------ exit status of a divergence
+def test_cli_divergence_is_one_line_with_status_1(tmp_path, monkeypatch, capsys):
+    """``wheelrail run`` whose step diverges (MuJoCo resets a state made huge at t = 0.02 s, the
+    path of test_mujoco_reset_is_a_divergence): exit status 1 (a run that failed, not argparse's
+    usage status 2), one line naming the divergence, dt and the folder, the rows kept."""
+    monkeypatch.chdir(tmp_path)  # MuJoCo writes its warning to MUJOCO_LOG.TXT in the cwd
+    from wheelrail_mj.commands import run as run_cmd
+
+    offset = run_cmd.offset_lateral
+
+    def offset_then_blow_up(sim, dy):
+        offset(sim, dy)
+        sim.callbacks.append(lambda s: s.data.time > 0.02 and s.data.qpos.__setitem__(3, 1e20))
+
+    monkeypatch.setattr(run_cmd, "offset_lateral", offset_then_blow_up)
+    out = tmp_path / "run"
+    rc = main(["run", str(SUSPENDED), "--speed", "20", "--duration", "0.2", "--lateral",
+               "0.001", "--no-plots", "--out", str(out)])
+    err = capsys.readouterr().err
+    assert rc == 1, err
+    lines = err.strip().splitlines()
+    assert "Traceback" not in err and len(lines) == 1, err
+    assert "diverged" in lines[0] and "dt = 0.001 s" in lines[0] and str(out) in lines[0]
+    r = Results.load(out)
+    assert r.info["status"] == "diverged" and not r.info["complete"] and len(r.time) >= 20
+
+
+def test_divergence_in_any_command_is_status_1(monkeypatch, capsys):
+    """A DivergenceError out of a command that does not catch it itself (demo, compare) is the
+    same one line and status 1."""
+    from wheelrail_mj.commands import demo
+    from wheelrail_mj.solver import DivergenceError
+
+    def diverge(args):
+        raise DivergenceError("normal forces not finite at t = 0.5 s")
+
+    monkeypatch.setattr(demo, "run", diverge)
+    assert main(["demo", "--quick"]) == 1
+    err = capsys.readouterr().err
+    assert err.strip() == ("wheelrail demo: the run diverged: normal forces not finite at "
+                           "t = 0.5 s")
+
+
+def test_a_finished_run_holds_no_file_open(tmp_path):
+    """After ``run(out=...)`` returns (and after a continuation into the same folder), no file
+    descriptor of the process points at records.bin: a script running many simulations does
+    not run out of descriptors, and the rows are all on disk."""
+    from wheelrail_mj.simulation import Simulation
+
+    records = os.path.realpath(tmp_path / "run" / results_mod.RECORDS)
+
+    def open_records() -> int:
+        # this run's file only (the Results a run returns memory-maps it, which holds a
+        # descriptor while those Results live: dropped here at once)
+        fds = Path("/proc/self/fd")
+        return sum(1 for fd in fds.iterdir() if os.path.realpath(fd) == records)
+
+    sim = Simulation(SUSPENDED, speed=20.0)
+    sim.run(0.05, progress=False, out=tmp_path / "run")
+    assert open_records() == 0
+    sim.run(0.05, progress=False, out=tmp_path / "run")  # continued: appended, closed again
+    assert open_records() == 0
+    r = Results.load(tmp_path / "run")
+    assert len(r.time) == 100 and np.all(np.diff(r.time) > 0)

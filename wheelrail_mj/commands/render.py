@@ -19,12 +19,12 @@ import numpy as np
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
-    from wheelrail_mj.cli import existing_file, finite, positive, positive_int
+    from wheelrail_mj.cli import mjcf_file, positive, positive_int, speed
 
-    p.add_argument("model", type=existing_file,
+    p.add_argument("model", type=mjcf_file,
                    help="annotated MJCF file (docs/mjcf_annotations.md)")
     p.add_argument("--track", default=None, help="track layout overriding the model's")
-    p.add_argument("--speed", type=finite, default=None, help="forward speed [m/s]")
+    p.add_argument("--speed", type=speed, default=None, help="forward speed [m/s]")
     p.add_argument("--duration", type=positive, default=3.0, help="simulated time [s]")
     p.add_argument("--dt", type=positive, default=1e-3, help="time step [s]")
     p.add_argument("--fps", type=positive, default=30.0, help="video frame rate [1/s]")
@@ -91,7 +91,7 @@ def run(args: argparse.Namespace) -> int:
 
 
 def _simulate(args: argparse.Namespace, path: Path, out: Path, folder) -> int:
-    from wheelrail_mj.cli import CommandError
+    from wheelrail_mj.cli import CommandError, RunFailed
     from wheelrail_mj.render import Overlay, RenderError, RenderUnavailable, VideoRecorder
     from wheelrail_mj.simulation import Simulation
     from wheelrail_mj.solver import DivergenceError
@@ -128,7 +128,8 @@ def _simulate(args: argparse.Namespace, path: Path, out: Path, folder) -> int:
     try:
         res = sim.run(args.duration, progress=True, out=folder)
     except DivergenceError as exc:
-        raise CommandError(f"{exc} (results so far in {results_dir})") from exc
+        raise RunFailed(f"the run diverged: {exc}; the results so far, marked incomplete, "
+                        f"are in {results_dir}") from exc
     finally:
         if rec is not None and rec.frames:
             rec.write(out)
