@@ -1105,8 +1105,14 @@ class WheelRailSolver:
                 f"dt = {m.opt.timestep:g} s: the step diverged; try a smaller --dt "
                 "(or implicit creep)"
             )
-        self.projected = bool(self.options.gap_projection and not self.frozen
-                              and _gp.after_step(self, m, d, sc))
+        self.projected = False
+        if self.options.gap_projection and not self.frozen:
+            try:
+                self.projected = _gp.after_step(self, m, d, sc)
+            except DerailmentStop:
+                # a wheel off its rail at the end of the step: nothing to project; the next
+                # step's contact search finds it again and makes it the derailment event
+                self.projected = False
         self.last = sc
         return sc
 
