@@ -10,9 +10,10 @@ Representation (and why)
 ------------------------
 MuJoCo collides only convex primitives and convex meshes. A polygonal mesh of a body of
 revolution on the *spinning* wheel presents a different facet to the rail at every instant: the
-contact normal and depth jump at facet rate and the wheel chatters and loses speed (measured, see
-DESIGN.md and ``benchmarks/bench_native.py``). A primitive that is a body of revolution about the
-axle is unchanged by the spin, so MuJoCo sees a smooth, stationary contact. Per wheel:
+contact normal and depth jump at facet rate and the wheel chatters and loses speed (measured: the
+convex-mesh rows of docs/native_contact.md, from ``benchmarks/bench_native.py``). A primitive
+that is a body of revolution about the axle is unchanged by the spin, so MuJoCo sees a smooth,
+stationary contact. Per wheel:
 
 * **tread**: an ellipsoid of revolution about the axle (semi-axes ``a, c, a``, ``c`` along the
   axle), centred on the axle at profile coordinate ``s_c``. Its meridian, in the wheel profile

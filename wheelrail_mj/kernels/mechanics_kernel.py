@@ -2,7 +2,7 @@
 
 * :func:`mechanics_kernel`: creepages (1.27–1.29), the Hertz ellipse (hertz.py: same tables of
   log(A/B) → log(b/a), (K − E)/m and K, same linear interpolation as ``np.interp``), Kalker's
-  coefficients (kalker.py: the same cached per-ν lookup table, ``_fast_table``) and the linear
+  coefficients (kalker.py: the same cached per-ν lookup table, ``fast_table``) and the linear
   (1.30), Shen–Hedrick–Elkins or Johnson–Vermeulen law (saturation.py), one loop over contacts;
 * :func:`fastsim_kernel`: Kalker's FASTSIM on the grids of fastsim.py.
 
@@ -112,7 +112,7 @@ def _hertz_row(o, N, kwr, kwl, krl, krr, hz_c, e_star, log_ratio, log_axis, ke_o
 (Q_VMIN, Q_ESTAR, Q_G, Q_CURVMIN, Q_RATIOMAX, Q_TINYAREA, Q_S0, Q_INVDS, Q_XMAX, Q_TINYAXIS,
  Q_MUNFLOOR, Q_USAT, Q_LAW, Q_CREEP, Q_HERTZ, Q_FORCES, Q_TINYTRACTION, Q_FFLOOR) = range(18)
 N_PAR = 18
-# rows of the FASTSIM grid array (8, nx, ny): fastsim._Grid step, step_x, pz, weights, ŷ, rot
+# rows of the FASTSIM grid array (8, nx, ny): fastsim_grid.Grid step, step_x, pz, weights, ŷ, rot
 G_STEP, G_STEPX, G_PZ, G_W, G_WX, G_WY, G_Y, G_ROT = range(8)
 #: as fastsim._ON_BOUND: |t| ≥ (1 − this) g at the previous element means it was slipping
 _ON_BOUND = 1.0e-9
@@ -216,8 +216,8 @@ def mechanics_kernel(v, om, T, vf, normal, kwr, kwl, krl, krr, mu, par, htab, kt
     stage flags: creep (creepages from v, om, T, vf), hertz (the ellipse from the curvatures
     and the normal force), forces (Kalker + law Q_LAW: 0 linear, 1 SHE, 2 JV, 3 FASTSIM on
     ``grid``); a stage switched off reads its inputs from ``out`` (given by the caller).
-    ``htab`` (4, m): hertz._LOG_RATIO, _LOG_AXIS, _KE_OVER_M, _K_OF_M; ``ktab`` (nodes, 8):
-    kalker._fast_table(ν) values and differences. Returns an ERR_* code (the checks of the
+    ``htab`` (4, m): hertz_data.LOG_RATIO, LOG_AXIS, KE_OVER_M, K_OF_M; ``ktab`` (nodes, 8):
+    kalker.fast_table(ν) values and differences. Returns an ERR_* code (the checks of the
     numpy functions; nothing is raised here).
     """
     n = out.shape[0]

@@ -5,17 +5,12 @@ Shen-Hedrick-Elkins, Johnson-Vermeulen, FASTSIM, Polach), flange contact, wear n
 Conventions: docs/conventions.md.
 """
 
+from wheelrail_mj.kernels.mechanics import contact_mechanics
 from wheelrail_mj.mechanics.creepage import V_MIN, Creepages, creepages
 from wheelrail_mj.mechanics.flange import FlangeForce, flange_force, y_over_q
 from wheelrail_mj.mechanics.hertz import HertzContact, hertz_contact
 from wheelrail_mj.mechanics.kalker import kalker_coefficients
-from wheelrail_mj.mechanics.laws import (
-    LAWS,
-    CreepForces,
-    contact_mechanics,
-    creep_forces,
-    friction_work,
-)
+from wheelrail_mj.mechanics.laws import LAWS, CreepForces, creep_forces, friction_work
 
 __all__ = [
     "LAWS", "V_MIN", "CreepForces", "Creepages", "FlangeForce", "HertzContact",

@@ -21,31 +21,10 @@ the spin-lateral coupling terms (k23) of the Kalker law assume rolling toward +T
 
 from __future__ import annotations
 
-from dataclasses import dataclass
-
 import numpy as np
 
 from wheelrail_mj.kernels import resolve_backend
-
-#: Default regularisation speed [m/s] of the creepage denominator sqrt(V² + v_min²).
-V_MIN = 0.05
-
-
-@dataclass(frozen=True)
-class Creepages:
-    """Creepages of n contacts.
-
-    Attributes
-    ----------
-    xi_x, xi_y : (n,) longitudinal and lateral creepage [-] (1.27), (1.28).
-    xi_sp : (n,) spin creepage [1/m] (1.29).
-    speed : (n,) the regularised speed sqrt(V² + v_min²) used as denominator [m/s].
-    """
-
-    xi_x: np.ndarray
-    xi_y: np.ndarray
-    xi_sp: np.ndarray
-    speed: np.ndarray
+from wheelrail_mj.mechanics.contact_types import V_MIN, Creepages
 
 
 def _check_finite(name: str, x: np.ndarray) -> None:
@@ -89,7 +68,7 @@ def creepages(
     if not v_min > 0.0:
         raise ValueError(f"creepages: v_min must be > 0 (got {v_min!r})")
     if resolve_backend(backend) == "numba":
-        from wheelrail_mj.kernels.mechanics import creepages_numba
+        from wheelrail_mj.kernels.mechanics_twins import creepages_numba
 
         cr = creepages_numba(v_material, omega, T, v_forward, v_min)
         if cr is not None:

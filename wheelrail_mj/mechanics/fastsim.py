@@ -61,22 +61,18 @@ not with the number of contacts.
 
 from __future__ import annotations
 
-import functools
-from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
 
 from wheelrail_mj.kernels import resolve_backend
+from wheelrail_mj.mechanics.fastsim_grid import (
+    TINY_AXIS,
+    TINY_TRACTION,
+    FastsimParams,
+)
+from wheelrail_mj.mechanics.fastsim_grid import grid as scaled_grid
 
-#: Default elements per strip (nx) and strips (ny), with the "rotation" slip update: 0.3 % from
-#: the converged FASTSIM force of the CONTACT check case and within 2 % of CONTACT's values and
-#: the closed form (tests/test_fastsim.py); benchmarks/bench_fastsim.py weighs other grids.
-NX_DEFAULT = 12
-NY_DEFAULT = 10
-BOUNDS = ("parabolic", "elliptic")
-SCHEMES = ("strips", "grid")
-SLIP_UPDATES = ("rotation", "projection")
 #: |t| ≥ (1 − this) g at the previous element: it was slipping (projection leaves |t| = g to
 #: rounding, adhesion below it)
 _ON_BOUND = 1.0e-9
@@ -85,114 +81,6 @@ _ON_BOUND = 1.0e-9
 _SMALL_TURN = 1.0e-12
 #: cap of the slip-zone decay exponent (exp(300) is finite; beyond, the turn is complete)
 _Z_MAX = 300.0
-_TINY_TRACTION = 1.0e-30  # [Pa]: keeps g/|p| finite where p = 0
-_TINY_AXIS = 1.0e-30  # [m]
-
-
-@dataclass(frozen=True)
-class FastsimParams:
-    """Grid and traction bound of FASTSIM.
-
-    Attributes
-    ----------
-    nx : elements per strip (strips) or along x (grid), ≥ 1.
-    ny : number of strips, ≥ 1.
-    bound : ``"parabolic"`` (Kalker's FASTSIM) or ``"elliptic"`` (Hertzian pressure).
-    scheme : ``"strips"`` or ``"grid"`` (see module docstring).
-    slip : ``"rotation"`` (the exact direction update in the slip zone and element-mean
-        bounds, default) or ``"projection"`` (Kalker's and CONTACT's scaling of the trial
-        traction, centre bounds); see the module docstring.
-    """
-
-    nx: int = NX_DEFAULT
-    ny: int = NY_DEFAULT
-    bound: str = "parabolic"
-    scheme: str = "strips"
-    slip: str = "rotation"
-
-    def __post_init__(self) -> None:
-        if self.nx < 1 or self.ny < 1:
-            raise ValueError(f"FastsimParams: nx, ny must be ≥ 1 (got {self.nx}, {self.ny})")
-        if self.bound not in BOUNDS:
-            raise ValueError(f"FastsimParams: bound must be one of {BOUNDS}, got {self.bound!r}")
-        if self.scheme not in SCHEMES:
-            raise ValueError(f"FastsimParams: scheme must be one of {SCHEMES}, "
-                             f"got {self.scheme!r}")
-        if self.slip not in SLIP_UPDATES:
-            raise ValueError(f"FastsimParams: slip must be one of {SLIP_UPDATES}, "
-                             f"got {self.slip!r}")
-
-
-@dataclass(frozen=True)
-class _Grid:
-    """Scaled grid (x̂ = x/a, ŷ = y/b), arrays (nx, ny) in marching order."""
-
-    x: np.ndarray        # element centres
-    y: np.ndarray        # (ny,) strip centres
-    step: np.ndarray     # marching step from the previous point, in units of a
-    step_x: np.ndarray   # step × x̂ where the spin slip is evaluated for the step
-    pz: np.ndarray       # normalised pressure: sum(pz * w) = 1; physical pz = N/(ab) * this
-    weights: np.ndarray  # (nx, ny, 3): area weights w, w x̂, w ŷ (units of a b)
-    rot: np.ndarray      # ∫ dx̂ / pz over the step, divided by the step; −1: no rotation
-
-
-@functools.lru_cache(maxsize=32)
-def _grid(nx: int, ny: int, bound: str, scheme: str, slip: str = "rotation") -> _Grid:
-    y = -1.0 + (np.arange(ny) + 0.5) * (2.0 / ny)
-    i = np.arange(nx)[:, None]
-    half = np.sqrt(1.0 - y * y)[None, :]               # â(ŷ)
-    if scheme == "strips":
-        dx = 2.0 * half / nx
-        x = half - (i + 0.5) * dx
-        step = np.where(i == 0, 0.5 * dx, dx)
-        x_mid = x + 0.5 * step
-        # exact ∫ over the strip of (1 - ŷ²) dŷ, divided by its midpoint value
-        y0, y1 = y - 1.0 / ny, y + 1.0 / ny
-        exact = (y1 - y1**3 / 3.0) - (y0 - y0**3 / 3.0)
-        w = np.broadcast_to(dx * (exact / (1.0 - y * y))[None, :], (nx, ny))
-    else:
-        dx = 2.0 / nx
-        x = np.broadcast_to(1.0 - (i + 0.5) * dx, (nx, ny)).copy()
-        step = np.full((nx, ny), dx)
-        x_mid = x
-        w = np.full((nx, ny), dx * 2.0 / ny)
-    r2 = x * x + (y * y)[None, :]
-    inside = np.maximum(1.0 - r2, 0.0)
-    shape = inside if bound == "parabolic" else np.sqrt(inside)
-    if scheme == "strips" and slip == "rotation":
-        # the bound of each element is its exact mean over the element, not its centre value:
-        # the elliptic bound's √ edges are then held to second order as well ("projection"
-        # keeps Kalker's centre values)
-        top, bottom = x + 0.5 * dx, x - 0.5 * dx
-        shape = (_shape_integral(top, half, bound) - _shape_integral(bottom, half, bound)) / dx
-    norm = np.sum(shape * w)
-    pz = shape / norm
-    weights = np.stack([w, w * x, w * y[None, :]], axis=-1)
-    rot = np.full((nx, ny), -1.0)
-    if slip == "rotation":
-        # exact ∫ dx̂/shape from this element's point to the previous one (ĉ = â(ŷ)):
-        # parabolic 1/(ĉ² − x̂²) → atanh(x̂/ĉ)/ĉ, elliptic 1/sqrt(ĉ² − x̂²) → asin(x̂/ĉ); only
-        # between two points inside the ellipse (the first has no previous traction)
-        prev = x + step
-        ok = (np.abs(prev) < half) & (np.abs(x) < half) & (np.arange(nx)[:, None] > 0)
-        u1 = np.clip(prev / half, -1.0, 1.0)
-        u0 = np.clip(x / half, -1.0, 1.0)
-        with np.errstate(divide="ignore", invalid="ignore"):
-            if bound == "parabolic":
-                integral = (np.arctanh(u1) - np.arctanh(u0)) / half
-            else:
-                integral = np.arcsin(u1) - np.arcsin(u0)
-            rot = np.where(ok, norm * integral / step, -1.0)
-    return _Grid(x=x, y=y, step=step, step_x=step * x_mid, pz=pz, weights=weights, rot=rot)
-
-
-def _shape_integral(x: np.ndarray, c: np.ndarray, bound: str) -> np.ndarray:
-    """∫₀ˣ of the bound's shape along a strip of half-length ĉ: ĉ² − x̂² (parabolic) or
-    √(ĉ² − x̂²) (elliptic), for |x̂| ≤ ĉ."""
-    if bound == "parabolic":
-        return c * c * x - x**3 / 3.0
-    u = np.clip(x / c, -1.0, 1.0)
-    return 0.5 * (x * np.sqrt(np.maximum(c * c - x * x, 0.0)) + c * c * np.arcsin(u))
 
 
 def flexibilities(a: np.ndarray, b: np.ndarray, G: float, c11: np.ndarray, c22: np.ndarray,
@@ -236,17 +124,17 @@ def fastsim(
     fx, fy [N], mz [N m], each (n,), on the wheel in {T}.
     """
     p = params or FastsimParams()
-    grid = _grid(p.nx, p.ny, p.bound, p.scheme, p.slip)
+    grid = scaled_grid(p.nx, p.ny, p.bound, p.scheme, p.slip)
     # a vanished ellipse (a = b = 0) gets 1e-30 m axes: its forces scale with ab and vanish
-    a_s = np.asarray(a, dtype=float) + _TINY_AXIS
-    b_s = np.asarray(b, dtype=float) + _TINY_AXIS
+    a_s = np.asarray(a, dtype=float) + TINY_AXIS
+    b_s = np.asarray(b, dtype=float) + TINY_AXIS
     if _coefficients is None:
         from wheelrail_mj.mechanics.kalker import ellipse_coefficients as coefficients
 
         _coefficients = coefficients(a_s, b_s, nu)
     c11, c22, c23 = _coefficients[0], _coefficients[1], _coefficients[2]
     if np.ndim(G) == 0 and resolve_backend(backend) == "numba":
-        from wheelrail_mj.kernels.mechanics import fastsim_numba
+        from wheelrail_mj.kernels.mechanics_twins import fastsim_numba
 
         return fastsim_numba(xi_x, xi_y, xi_sp, normal_force, a, b, c11, c22, c23, G, mu, p)
     xi_x, xi_y, xi_sp, normal_force = (np.asarray(v, dtype=float)
@@ -276,7 +164,7 @@ def fastsim(
         # decay exp(z), z = |d| ∫dx/g / step, of cot(ψ/2) (see _rotated)
         dn = np.hypot(inc[:, 0], inc[:, 1])
         rot = np.maximum(grid.rot, 0.0)[:, None, :]  # −1 (no turn there): any finite value
-        z = dn * (rot * (1.0 / (load + _TINY_TRACTION))[None, :, None])
+        z = dn * (rot * (1.0 / (load + TINY_TRACTION))[None, :, None])
         decay = np.exp(np.minimum(z, _Z_MAX))
         can_turn = (grid.rot >= 0.0)[:, None, :]
         on_bound_g = (1.0 - _ON_BOUND) * g
@@ -288,7 +176,7 @@ def fastsim(
             t_prev = t.copy()
         np.subtract(t, inc[i], out=t)
         np.hypot(t0, t1, out=m)
-        m += _TINY_TRACTION
+        m += TINY_TRACTION
         if turn:
             # slipping here and at the previous element: the exact slip-zone direction
             use = (m > g[i]) & (pn >= on_bound_g[i - 1]) & can_turn[i] & (
@@ -316,7 +204,7 @@ def _rotated(p0: np.ndarray, p1: np.ndarray, pn: np.ndarray, d0: np.ndarray, d1:
     per unit length (the traction stays on the bound g and turns toward v); for v constant over
     the step (taken at the step's midpoint) the angle ψ from d to e obeys ψ' = −|v| sin ψ / g,
     so tan(ψ/2) decays by 1/``decay``, decay = exp(z), z = |v| ∫ dx/g over the step (∫ exact,
-    fastsim._grid; z capped at _Z_MAX, where the direction has long reached d's). With
+    fastsim_grid.grid; z capped at _Z_MAX, where the direction has long reached d's). With
     q = tan(ψ₁/2) the new direction is d̂ (1 + iq)²/(1 + q²) in complex form;
     tan(ψ/2) = (d × p)/(|d||p| + d·p) where d·p ≥ 0, else k = cot(ψ/2) = (d × p)/(|d||p| − d·p)
     is carried (d̂ (k + i)²/(1 + k²)): |q|, |k| ≤ 1, nothing overflows
@@ -325,15 +213,15 @@ def _rotated(p0: np.ndarray, p1: np.ndarray, pn: np.ndarray, d0: np.ndarray, d1:
     cross = d0 * p1 - d1 * p0
     norm = dn * pn
     front = dot >= 0.0
-    k = cross * decay / np.where(front, 1.0, norm - dot + _TINY_TRACTION)
-    q = np.where(front, cross / ((norm + dot + _TINY_TRACTION) * decay),
+    k = cross * decay / np.where(front, 1.0, norm - dot + TINY_TRACTION)
+    q = np.where(front, cross / ((norm + dot + TINY_TRACTION) * decay),
                  np.where(np.abs(k) >= 1.0, 1.0 / np.where(k == 0.0, 1.0, k), 0.0))
     h_form = front | (np.abs(k) >= 1.0)
     u = np.where(h_form, q, k)
     uu = u * u
     w0 = np.where(h_form, 1.0 - uu, uu - 1.0)
     w1 = 2.0 * u
-    sc = g / ((dn + _TINY_TRACTION) * (1.0 + uu))
+    sc = g / ((dn + TINY_TRACTION) * (1.0 + uu))
     return sc * (d0 * w0 - d1 * w1), sc * (d1 * w0 + d0 * w1)
 
 

@@ -35,90 +35,23 @@ reports the ellipse shape of the curvatures, so downstream Kalker coefficients s
 
 from __future__ import annotations
 
-from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
-from scipy.special import ellipe, ellipk
 
 from wheelrail_mj.kernels import resolve_backend
-
-#: Smallest axis ratio β/α the model represents (more slender ellipses are clamped): 1:50,
-#: beyond which a wheel/rail patch is no longer a Hertz ellipse but a conformal band.
-AXIS_RATIO_MIN = 0.02
-#: Smallest relative curvature [1/m] (A or B); 1e-4 1/m ↔ a 5 km radius: a flat-on-flat limit.
-CURVATURE_MIN = 1.0e-4
-#: Below this m = e² the (K - E)/m cancellation is replaced by its series π/4 (1 + 3m/8).
-_M_SERIES = 1.0e-5
-_TABLE_NODES = 4000
-_TINY_AREA = 1.0e-300  # [m²]; real Hertz areas are > 1e-12 m²
-
-
-def _k_minus_e_over_m(m: np.ndarray) -> np.ndarray:
-    """(K(m) - E(m)) / m, without cancellation near m = 0."""
-    small = m < _M_SERIES
-    ms = np.where(small, 1.0, m)
-    exact = (ellipk(ms) - ellipe(ms)) / ms
-    return np.where(small, 0.25 * np.pi * (1.0 + 0.375 * m), exact)
-
-
-def _build_shape_table() -> tuple[np.ndarray, ...]:
-    """Tables over log(A_max/A_min), increasing: log(β/α), (K-E)/m and K at the node's m."""
-    log_k = np.linspace(np.log(AXIS_RATIO_MIN), -1.0e-4, _TABLE_NODES)
-    k = np.exp(log_k)
-    m = 1.0 - k * k
-    kk, ee = ellipk(m), ellipe(m)
-    ratio = (ee / (1.0 - m) - kk) / (kk - ee)
-    log_r = np.concatenate([[0.0], np.log(ratio)[::-1]])
-    log_k = np.concatenate([[0.0], log_k[::-1]])
-    if not np.all(np.diff(log_r) > 0):  # pragma: no cover - a property of the integrals
-        raise RuntimeError("hertz: shape table is not monotonic")
-    m_nodes = 1.0 - np.exp(2.0 * log_k)
-    return log_r, log_k, _k_minus_e_over_m(m_nodes), ellipk(m_nodes)
-
-
-_LOG_RATIO, _LOG_AXIS, _KE_OVER_M, _K_OF_M = _build_shape_table()
-#: Largest curvature ratio A_max/A_min represented (that of β/α = AXIS_RATIO_MIN).
-CURVATURE_RATIO_MAX = float(np.exp(_LOG_RATIO[-1]))
-@dataclass(frozen=True)
-class HertzContact:
-    """Hertz ellipses of n contacts (all (n,) arrays, SI).
-
-    Attributes
-    ----------
-    a : semi-axis in the rolling direction (T1) [m].
-    b : semi-axis in the lateral direction (T2) [m].
-    p0 : peak pressure [Pa].
-    approach : normal approach of distant points δ [m].
-    a_over_b : shape ratio a/b [-] (also defined for zero load).
-    conformal : True where the curvatures were clamped (concave/conformal or too slender).
-    """
-
-    a: np.ndarray
-    b: np.ndarray
-    p0: np.ndarray
-    approach: np.ndarray
-    a_over_b: np.ndarray
-    conformal: np.ndarray
-
-
-def effective_modulus(E_wheel: Any, nu_wheel: Any, E_rail: Any, nu_rail: Any) -> Any:
-    """Contact modulus E* [Pa]: 1/E* = (1-ν1²)/E1 + (1-ν2²)/E2 (Johnson §4.2).
-
-    Scalars give a float; any (n,) argument (per-wheel materials) gives an (n,) array."""
-    for name, val in (("E_wheel", E_wheel), ("E_rail", E_rail)):
-        v = np.asarray(val, dtype=float)
-        if not (np.isfinite(v).all() and (v > 0).all()):
-            raise ValueError(f"hertz: {name} must be a positive finite modulus [Pa], got {val!r}")
-    for name, val in (("nu_wheel", nu_wheel), ("nu_rail", nu_rail)):
-        v = np.asarray(val, dtype=float)
-        if not (np.isfinite(v).all() and (v >= 0.0).all() and (v <= 0.5).all()):
-            raise ValueError(f"hertz: {name} must lie in [0, 0.5], got {val!r}")
-    if all(np.ndim(x) == 0 for x in (E_wheel, nu_wheel, E_rail, nu_rail)):
-        return 1.0 / ((1.0 - nu_wheel**2) / E_wheel + (1.0 - nu_rail**2) / E_rail)
-    E_w, nu_w, E_r, nu_r = (np.asarray(x, dtype=float)
-                            for x in (E_wheel, nu_wheel, E_rail, nu_rail))
-    return 1.0 / ((1.0 - nu_w**2) / E_w + (1.0 - nu_r**2) / E_r)
+from wheelrail_mj.mechanics.hertz_data import (  # noqa: F401 (public names of this module)
+    AXIS_RATIO_MIN,
+    CURVATURE_MIN,
+    CURVATURE_RATIO_MAX,
+    K_OF_M,
+    KE_OVER_M,
+    LOG_AXIS,
+    LOG_RATIO,
+    TINY_AREA,
+    HertzContact,
+    effective_modulus,
+)
 
 
 def hertz_contact(
@@ -159,12 +92,13 @@ def hertz_contact(
     """
     uniform = all(np.ndim(x) == 0 for x in (E_wheel, nu_wheel, E_rail, nu_rail))
     if uniform and resolve_backend(backend) == "numba":
-        from wheelrail_mj.kernels.mechanics import _e_star, hertz_numba
+        from wheelrail_mj.kernels.mechanics_twins import cached_effective_modulus, hertz_numba
 
         # E* validated and cached per material set (the per-step call pays a dict lookup)
         hz = hertz_numba(normal_force, curvature_wheel_rolling, curvature_wheel_lateral,
                          curvature_rail_lateral, curvature_rail_rolling,
-                         _e_star(float(E_wheel), float(nu_wheel), float(E_rail), float(nu_rail)))
+                         cached_effective_modulus(float(E_wheel), float(nu_wheel),
+                                                  float(E_rail), float(nu_rail)))
         if hz is not None:
             return hz  # else: non-finite input, the reference below names it
     e_star = effective_modulus(E_wheel, nu_wheel, E_rail, nu_rail)
@@ -193,15 +127,15 @@ def hertz_contact(
     c_min = np.minimum(A_eff, B_eff)
     c_max = np.maximum(A_eff, B_eff)
     log_r = np.log(c_max / c_min)
-    k = np.exp(np.interp(log_r, _LOG_RATIO, _LOG_AXIS))  # β/α
+    k = np.exp(np.interp(log_r, LOG_RATIO, LOG_AXIS))  # β/α
     load = np.maximum(n_force, 0.0)
     major = np.cbrt((3.0 / (2.0 * np.pi * e_star)) * load
-                    * np.interp(log_r, _LOG_RATIO, _KE_OVER_M) / c_min)
+                    * np.interp(log_r, LOG_RATIO, KE_OVER_M) / c_min)
     minor = major * k
     # load = 0 <=> area = 0: p0 = 3N/(2π ab) written so that 0/0 cannot occur
     area = major * minor
-    p0 = (1.5 / np.pi) * load / (area + _TINY_AREA)
-    approach = p0 * minor * np.interp(log_r, _LOG_RATIO, _K_OF_M) / e_star
+    p0 = (1.5 / np.pi) * load / (area + TINY_AREA)
+    approach = p0 * minor * np.interp(log_r, LOG_RATIO, K_OF_M) / e_star
     a = np.where(a_is_major, major, minor)
     b = np.where(a_is_major, minor, major)
     a_over_b = np.where(a_is_major, 1.0 / k, k)

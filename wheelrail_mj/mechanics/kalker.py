@@ -94,7 +94,9 @@ def _asymptotic_shape(g: np.ndarray, nu: np.ndarray, slender_lateral: bool) -> n
     return np.stack([c11, c22, c23, one], axis=-1)
 
 
-def _check(a_over_b: np.ndarray, nu: np.ndarray) -> None:
+def check_arguments(a_over_b: np.ndarray, nu: np.ndarray) -> None:
+    """Raise ValueError naming the argument where a/b is not finite and > 0 or ν not in
+    [0, 0.5]."""
     if not (np.isfinite(a_over_b).all() and (a_over_b > 0).all()):
         raise ValueError("kalker_coefficients: argument 'a_over_b' must be finite and > 0 "
                          f"(got min {np.min(a_over_b)!r}); a zero or NaN semi-axis ratio means "
@@ -139,13 +141,13 @@ def kalker_coefficients(
     """
     g = np.atleast_1d(np.asarray(a_over_b, dtype=float))
     nu_arr = np.broadcast_to(np.asarray(nu, dtype=float), g.shape)
-    _check(g, nu_arr)
+    check_arguments(g, nu_arr)
     c = _exact(g, nu_arr)
     return c[:, 0], c[:, 1], c[:, 2], c[:, 3]
 
 
 @functools.lru_cache(maxsize=16)
-def _fast_table(nu: float) -> tuple[np.ndarray, np.ndarray]:
+def fast_table(nu: float) -> tuple[np.ndarray, np.ndarray]:
     """Node values (_FAST_NODES, 4) on a uniform grid of log(a/b) for one ν, and the
     forward differences (same shape; last row repeated) for linear interpolation."""
     s = np.linspace(np.log(A_OVER_B_MIN), np.log(A_OVER_B_MAX), _FAST_NODES)
@@ -156,9 +158,11 @@ def _fast_table(nu: float) -> tuple[np.ndarray, np.ndarray]:
     return table, diff
 
 
-_S0 = float(np.log(A_OVER_B_MIN))
-_INV_DS = (_FAST_NODES - 1) / (float(np.log(A_OVER_B_MAX)) - _S0)
-_X_MAX = _FAST_NODES - 1.000001
+#: The fast table's grid: node x = (log(a/b) − FAST_S0) · FAST_INV_DS, clamped to
+#: [0, FAST_X_MAX] (the compiled kernel reads the same three constants).
+FAST_S0 = float(np.log(A_OVER_B_MIN))
+FAST_INV_DS = (_FAST_NODES - 1) / (float(np.log(A_OVER_B_MAX)) - FAST_S0)
+FAST_X_MAX = _FAST_NODES - 1.000001
 
 
 def kalker_coefficients_fast(a_over_b: np.ndarray, nu: float) -> np.ndarray:
@@ -169,12 +173,12 @@ def kalker_coefficients_fast(a_over_b: np.ndarray, nu: float) -> np.ndarray:
     joins, a/b = 0.1 and 10; elsewhere ~1e-7). ``nu`` must be a scalar; ``a_over_b`` must be
     > 0 and is clamped to the range (the callers validate it).
     """
-    table, diff = _fast_table(float(nu))
+    table, diff = fast_table(float(nu))
     x = np.log(a_over_b)
-    x -= _S0
-    x *= _INV_DS
+    x -= FAST_S0
+    x *= FAST_INV_DS
     np.maximum(x, 0.0, out=x)
-    np.minimum(x, _X_MAX, out=x)
+    np.minimum(x, FAST_X_MAX, out=x)
     i = x.astype(np.intp)
     x -= i
     return table.take(i, axis=0) + diff.take(i, axis=0) * x[:, None]

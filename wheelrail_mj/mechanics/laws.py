@@ -21,43 +21,15 @@ differs slightly from the linear one there).
 
 from __future__ import annotations
 
-from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
 
 from wheelrail_mj.kernels import resolve_backend
-from wheelrail_mj.mechanics.kalker import _check
+from wheelrail_mj.mechanics.contact_types import DEFAULT_LAW, F_FLOOR, LAWS, CreepForces
+from wheelrail_mj.mechanics.kalker import check_arguments
 from wheelrail_mj.mechanics.kalker import ellipse_coefficients as _coefficients
 from wheelrail_mj.mechanics.saturation import cubic_secant
-
-LAWS = ("linear", "shen-hedrick-elkins", "johnson-vermeulen", "fastsim", "polach")
-DEFAULT_LAW = "shen-hedrick-elkins"
-#: Floor [N] of |F_lin| in the equivalent saturation ratio |F|/|F_lin| of FASTSIM/Polach.
-_F_FLOOR = 1.0e-12
-
-
-@dataclass(frozen=True)
-class CreepForces:
-    """Creep forces of n contacts, on the wheel, in {T} (all (n,) arrays).
-
-    Attributes
-    ----------
-    fx, fy : longitudinal (T1) and lateral (T2) creep force [N].
-    mz : spin moment about T3 [N m].
-    saturation : ε, (fx, fy) ≈ ε (fx_lin, fy_lin) [-] (exact for linear/SHE/JV).
-    k11, k22, k23, k33 : Kalker stiffnesses [N], [N], [N m], [N m²] of (1.30) as used by the law
-        (JV: k23 = k33 = 0).
-    """
-
-    fx: np.ndarray
-    fy: np.ndarray
-    mz: np.ndarray
-    saturation: np.ndarray
-    k11: np.ndarray
-    k22: np.ndarray
-    k23: np.ndarray
-    k33: np.ndarray
 
 
 def stiffnesses(
@@ -115,7 +87,7 @@ def creep_forces(
     if law not in LAWS:
         raise ValueError(f"creep_forces: unknown law {law!r}; choose one of {', '.join(LAWS)}")
     if np.ndim(nu) == 0 and np.ndim(G) == 0 and resolve_backend(backend) == "numba":
-        from wheelrail_mj.kernels.mechanics import creep_forces_numba
+        from wheelrail_mj.kernels.mechanics_twins import creep_forces_numba
 
         cf = creep_forces_numba(xi_x, xi_y, xi_sp, normal_force, a, b, G=G, nu=nu, mu=mu,
                                 law=law, polach_params=polach_params)
@@ -142,7 +114,7 @@ def creep_forces(
     if not (np.isfinite(G_a).all() and (G_a > 0.0).all()):
         raise ValueError(f"creep_forces: shear modulus 'G' must be > 0 [Pa], got {G!r}")
     if not isinstance(nu, float | int) and np.ndim(nu) != 0:
-        _check(np.ones_like(a), np.asarray(nu, dtype=float))
+        check_arguments(np.ones_like(a), np.asarray(nu, dtype=float))
 
     c = _coefficients(a, b, nu)
     gab = G * (a * b)
@@ -166,8 +138,8 @@ def creep_forces(
         fx_l = -k11 * xi_x
         fy_l = -k22 * xi_y - k23 * xi_sp
         f_lin = np.sqrt(fx_l * fx_l + fy_l * fy_l)
-        eps = np.sqrt(fx * fx + fy * fy) / np.maximum(f_lin, _F_FLOOR)
-        eps = np.where(f_lin > _F_FLOOR, eps, 1.0)
+        eps = np.sqrt(fx * fx + fy * fy) / np.maximum(f_lin, F_FLOOR)
+        eps = np.where(f_lin > F_FLOOR, eps, 1.0)
         return CreepForces(fx, fy, mz, eps, k11, k22, k23, k33)
 
     if law == "johnson-vermeulen":
@@ -208,15 +180,3 @@ def friction_work(
     if include_spin:
         w = w + mz * xi_sp
     return np.abs(w)
-
-
-def contact_mechanics(*args: Any, **kwargs: Any) -> Any:
-    """Creepages + Hertz + creep forces in one call per step (the fused entry point).
-
-    See :func:`wheelrail_mj.kernels.mechanics.contact_mechanics` for the parameters; numba
-    kernel by default, ``backend="numpy"`` composes :func:`creepages`, :func:`hertz_contact`
-    and :func:`creep_forces`.
-    """
-    from wheelrail_mj.kernels.mechanics import contact_mechanics as fused
-
-    return fused(*args, **kwargs)
