@@ -20,6 +20,7 @@ import mujoco
 from wheelrail_mj import _solver_jit as solver_jit
 from wheelrail_mj import solver as solver_mod
 from wheelrail_mj import track as track_mod
+from wheelrail_mj.layer import flange as flange_mod
 from wheelrail_mj.layer import response as response_mod
 from wheelrail_mj.simulation import Simulation
 
@@ -146,7 +147,7 @@ def breakdown() -> None:
         if s._creep_model.fused is not None:  # the creep terms as one call
             T.wrap(s._creep_model.fused, "creep_fused_kernel",
                    "mechanics (creep, Hertz, flange)")
-        T.wrap(solver_jit, "flange_kernel", "mechanics (creep, Hertz, flange)")
+        T.wrap(flange_mod, "flange_kernel", "mechanics (creep, Hertz, flange)")
         T.wrap(s, "_point_rows_fast", "rows / Jacobians")
         T.wrap(solver_jit, "prepare_rows_kernel", "rows / Jacobians")
         T.wrap(s, "_jacobians", "rows / Jacobians")
@@ -204,7 +205,7 @@ def _kernel_entry_points() -> list[tuple[object, str, str]]:
     """(module, name, group) of every compiled (numba) entry point the fast path calls."""
     from wheelrail_mj import _solver_sparse
     from wheelrail_mj.kernels import geometry_kernel, mechanics_kernel
-    from wheelrail_mj.layer import creep, creep_fused, events, forces
+    from wheelrail_mj.layer import creep, creep_fused, events, flange, forces, pairing, records
 
     groups = [(geometry_kernel, "contact search (12 wheels, warm-started)"),
               (track_mod, "local track frames (solver, drive)"),
@@ -214,6 +215,9 @@ def _kernel_entry_points() -> list[tuple[object, str, str]]:
               (solver_jit, "rows, flange, forces, two-point, inputs"),
               (forces, "rows, flange, forces, two-point, inputs"),
               (events, "rows, flange, forces, two-point, inputs"),
+              (flange, "rows, flange, forces, two-point, inputs"),
+              (pairing, "rows, flange, forces, two-point, inputs"),
+              (records, "rows, flange, forces, two-point, inputs"),
               (_solver_sparse, "sparse Woodbury solve (+ a0, H⁻¹ f)")]
     out = []
     for mod, group in groups:

@@ -2,8 +2,8 @@
 replaces on the fast path (which stays the reference path, ``fast=False``).
 
 ``pair_tail_kernel`` is a selection (no arithmetic but |Δw| and |Δangle| comparisons): its
-outputs must equal the numpy functions' exactly. ``second_records_kernel`` does the same sums
-as ``_second_records`` (one addition per entry): equal to round-off, checked exactly here
+outputs must equal the numpy functions' exactly. ``layer.records.second_records_compiled`` does
+the same sums as ``second_records_numpy`` (one addition per entry): checked exactly here
 because the order of the two additions is the same. (The kernel also runs inside the Tramway
 two-point check of test_perf_kernels2.py, which compares _apply_second's records.)
 """
@@ -17,6 +17,7 @@ import pytest
 
 from wheelrail_mj import _solver_jit as jit
 from wheelrail_mj import second_contact as sc
+from wheelrail_mj.layer import records
 
 pytestmark = pytest.mark.skipif(not jit.AVAILABLE, reason="numba not installed")
 
@@ -77,7 +78,7 @@ def test_second_records_kernel_matches_numpy(with_friction: bool) -> None:
     Ff = rng.normal(0.0, 1e3, (n, 3))
     FNf = rng.uniform(0.0, 1e4, n)
     wf = np.where(rng.random(n) < 0.5, np.nan, rng.uniform(-0.06, 0.0, n))
-    # the numpy path of WheelRailSolver._second_records
+    # the sums of the records, written out
     on = lam2 > 0
     sp_ref = np.full((n, 3), np.nan)
     sp_ref[idx[on]] = Q[on]
@@ -87,15 +88,15 @@ def test_second_records_kernel_matches_numpy(with_friction: bool) -> None:
     wf_ref[idx] = np.where(on, w2, wf_ref[idx])
     prev_ref = np.zeros(n)
     prev_ref[idx] = np.maximum(lam2, 0.0)
-    sp, Ff2, FNf2, wf2, prev = (np.empty((n, 3)), np.empty((n, 3)), np.empty(n), np.empty(n),
-                                np.empty(n))
-    jit.second_records_kernel(idx, lam2, normal, ft if with_friction else normal,
-                              with_friction, Q, w2, Ff, FNf, wf, sp, Ff2, FNf2, wf2, prev, True)
-    np.testing.assert_array_equal(sp, sp_ref)
-    np.testing.assert_array_equal(Ff2, Ff_ref)
-    np.testing.assert_array_equal(FNf2, FNf_ref)
-    np.testing.assert_array_equal(wf2, wf_ref)
-    np.testing.assert_array_equal(prev, prev_ref)
+    sec = {"wheel": idx, "normal": normal, "Q": Q, "w": w2}
+    args = (n, sec, lam2, ft if with_friction else None, Ff, FNf, wf, True, np.full(n, np.nan))
+    for version in (records.second_records_numpy, records.second_records_compiled):
+        Ff2, FNf2, wf2, sp, prev = version(*args)
+        np.testing.assert_array_equal(sp, sp_ref)
+        np.testing.assert_array_equal(Ff2, Ff_ref)
+        np.testing.assert_array_equal(FNf2, FNf_ref)
+        np.testing.assert_array_equal(wf2, wf_ref)
+        np.testing.assert_array_equal(prev, prev_ref)
 
 
 def test_creep_fused_matches_separate_calls() -> None:

@@ -149,18 +149,23 @@ from wheelrail_mj import second_contact as _sc
 from wheelrail_mj.kernels.layout import O_ANGLE, O_NCAND, O_VALID
 from wheelrail_mj.layer import creep as _creep
 from wheelrail_mj.layer import events as _events
+from wheelrail_mj.layer import flange as _flange
 from wheelrail_mj.layer import forces as _forces
 from wheelrail_mj.layer import jump as _jump
+from wheelrail_mj.layer import records as _records
 from wheelrail_mj.layer import response as _response
 from wheelrail_mj.layer import selection as _selection
 from wheelrail_mj.layer.events import LIFT_DERAIL_GAP, LiftEvent  # noqa: F401 - public here
 from wheelrail_mj.layer.frame import PackedGeometry, StepFrame
+from wheelrail_mj.layer.records import StepContact  # noqa: F401 - public here
 from wheelrail_mj.layer.response import (  # noqa: F401 - public here
     constrained_hessian,
     dense_constraint_jacobian,
     velocity_map,
     velocity_map_used,
 )
+from wheelrail_mj.layer.rows import cross as _cross
+from wheelrail_mj.layer.rows import point_rows
 from wheelrail_mj.layer.selection import CANDIDATE_GAP_G  # noqa: F401 - public here
 
 # Velocity-level stabilisation gain β of h1 (1.4): the step's normal rows hold
@@ -231,87 +236,6 @@ class DivergenceError(RuntimeError):
 class DerailmentStop(RuntimeError):
     """A wheel has no contact with its rail any more (off the rail profile): the run ends
     before the step that would need it, with the state untouched and an event recorded."""
-
-
-# ----------------------------------------------------------------------------- small maths
-def _cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    """Cross product over the last axis, written out (np.cross is slow on small arrays)."""
-    return np.stack(
-        (
-            a[..., 1] * b[..., 2] - a[..., 2] * b[..., 1],
-            a[..., 2] * b[..., 0] - a[..., 0] * b[..., 2],
-            a[..., 0] * b[..., 1] - a[..., 1] * b[..., 0],
-        ),
-        axis=-1,
-    )
-
-
-def point_rows(jp: np.ndarray, jr: np.ndarray, r: np.ndarray, dirs: np.ndarray) -> np.ndarray:
-    """Rows ``dᵀ J_Q`` of points Q on bodies, batched.
-
-    Parameters
-    ----------
-    jp, jr : (n, 3, nv)   translational Jacobian at each body's centre of mass, rotational one
-    r : (n, 3) [m]        Q − centre of mass, world
-    dirs : (n, k, 3)      unit directions d, world
-
-    Returns
-    -------
-    (n, k, nv)            ``dᵀ Jp + ((Q − c) × d)ᵀ Jr``; its transpose maps a force d at Q to
-                          the generalised force (the mapping of ``xfrc_applied``).
-    """
-    rxd = _cross(r[:, None, :], dirs)
-    return np.einsum("nkj,njv->nkv", dirs, jp) + np.einsum("nkj,njv->nkv", rxd, jr)
-
-
-# ----------------------------------------------------------------------------- the step state
-@dataclass
-class StepContact:
-    """What one step computed, per wheel (n wheels; world frame unless said).
-
-    normal_force : (n,) [N]   λ (equality) or MuJoCo's contact force (contact mode)
-    gap : (n,) [m]            h1 before the step (1.4)
-    Q, P : (n, 3) [m]         contact points on wheel and rail
-    T : (n, 3, 3)             rows T1, T2, T3 of {T}
-    normal : (n, 3)           R3, rail normal (into the wheel)
-    creepage : (n, 3)         ξx, ξy [-], ξsp [1/m] (1.27–1.29), explicit, at the step's
-                              extrapolated mid-step velocity (those of the saturation secant)
-    creep_force : (n, 3)      Fx, Fy [N], Mz [N m] applied (implicit, end of step)
-    saturation : (n,)         ε secant factor of the creep law
-    flange_force : (n, 3) [N] flange contact force on the wheel (world), zero if none
-    flange_normal_force : (n,) [N]
-    flange_w : (n,) [m]       w of the flange point, NaN if none
-    semi_axes : (n, 2) [m]    Hertz a, b
-    speed : (n,) [m/s]        forward speed V of the wheel centre (1.27)
-    contact_angle, rolling_radius, w : (n,)
-    lifting : (n,) bool       λ < 0 (wheel needed tension)
-    engaged : (n,) bool       constraint active this step
-    """
-
-    normal_force: np.ndarray
-    gap: np.ndarray
-    Q: np.ndarray
-    P: np.ndarray
-    T: np.ndarray
-    normal: np.ndarray
-    creepage: np.ndarray
-    creep_force: np.ndarray
-    saturation: np.ndarray
-    flange_force: np.ndarray
-    flange_normal_force: np.ndarray
-    flange_w: np.ndarray
-    semi_axes: np.ndarray
-    speed: np.ndarray
-    contact_angle: np.ndarray
-    rolling_radius: np.ndarray
-    w: np.ndarray
-    lifting: np.ndarray
-    engaged: np.ndarray
-    frame_R: np.ndarray
-    frame_origin: np.ndarray
-    kalker: np.ndarray  # (n, 4) k11, k22 [N], k23 [N m], k33 [N m²] of (1.30) used this step
-    x_local: np.ndarray
-    RG_local: np.ndarray
 
 
 @dataclass
@@ -464,6 +388,12 @@ class WheelRailSolver:
             plan_mu=self.__dict__.get("_plan_mu"), mech_out=self.__dict__.get("_mech_out"))
         self._event_model = _events.event_model(v.names, v.side_sign, self.flange_tip_w)
         self._force_model = _forces.ForceModel(self.carrier_body, self.wheel_body)
+        self._flange_model = _flange.FlangeModel(
+            n=self.n, options=self.options, w_fixed=self.flange_w_fixed,
+            geometry=self.geometry, surfaces=self.surfaces, law=self.mechanics.flange_force,
+            track=v.track, mu=v.mu, wheel=self.wheel_body, carrier=self.carrier_body,
+            point_rows=self._point_rows_fast, rows_body=self._fl_body, rows_dir=self._fl_dir,
+            rows_rot=self._fl_rot, rows_out=self._fl_rows, geo=None)
         self._bind_stages()
         self.reset()
 
@@ -491,6 +421,13 @@ class WheelRailSolver:
         self._second_friction = (_forces.second_friction_compiled if fast
                                  else _forces.second_friction_numpy)
         self._response = _response.response_compiled if fast else _response.response_numpy
+        self._records_stage = (_records.second_records_compiled if fast
+                               else _records.second_records_numpy)
+        packed = fast and self._geo_ready()
+        self._flange_model.geo = self._geo if packed else None
+        self._flange_stage = (_flange.flange_compiled if packed and self._geo.fl_fused
+                              else _flange.flange_numpy_compiled_rows if fast
+                              else _flange.flange_numpy)
         self._creep_stage = (_creep.creep_terms_compiled
                              if fast and self._creep_model.plan is not None
                              else _creep.creep_terms_numpy)
@@ -1420,90 +1357,10 @@ class WheelRailSolver:
 
     def _flange(self, d: mujoco.MjData, pre: StepFrame
                 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """Flange (second-contact) forces of §1.4.3, explicit. Returns force (n,3) world,
-        normal force (n,), the flange point's w (n,) (NaN: none)."""
-        n = self.n
-        if self._fast and self._geo_ready() and self._geo.fl_fused:
-            res = self._flange_fast(d, pre)
-            if res is not None:
-                return res
-        F = np.zeros((n, 3))
-        FN = np.zeros(n)
-        cp = pre.cp
-        # only the annotated fixed flange point (module docstring, "Flange contact"): a second
-        # gap minimum of the search is never deeper than the main contact, which is the global
-        # minimum held at h1 = 0
-        wf = self.flange_w_fixed
-        has = np.isfinite(wf)
-        if not (self.options.flange and has.any()):
-            return F, FN, np.full(n, np.nan)
-        fp = self.geometry.contact_at(
-            self.surfaces, pre.x_loc, pre.RG_loc, np.where(has, wf, np.asarray(cp.w))
-        )
-        R = pre.R
-        nf = self._to_world_vec(R, np.asarray(fp.R)[:, 2, :])
-        cosa = 1.0 / np.sqrt(1.0 + np.asarray(fp.tan_alpha) ** 2)
-        # gap h1 is vertical; its normal distance is h1 cos α
-        pen = np.where(has, -np.asarray(fp.gap) * cosa, 0.0)
-        Qf = pre.origin + self._to_world_vec(R, np.asarray(fp.Q))
-        xipos = np.asarray(d.xipos)
-        if self._fast:
-            pts = np.concatenate([np.repeat(Qf, 3, axis=0), np.repeat(Qf, 3, axis=0)])
-            vel = self._point_rows_fast(d, self._fl_body, pts, self._fl_dir, self._fl_rot,
-                                        self._fl_rows) @ pre.qvel
-            v_mat = vel[: 3 * n].reshape(n, 3)
-            v_frz = vel[3 * n:].reshape(n, 3)
-        else:
-            v_mat, v_frz = self._flange_velocities(pre, Qf, xipos)
-        rate = -np.sum(v_frz * nf, axis=1)
-        tr = self.vehicle.track
-        ff = self.mechanics.flange_force(
-            np.maximum(pen, 0.0), rate, nf, v_mat, k_rail=tr.rail_lateral_stiffness,
-            c_rail=tr.rail_lateral_damping, mu=self.vehicle.mu,
-        )
-        on = has & (pen > 0)
-        F = np.where(on[:, None], np.asarray(ff.force), 0.0)
-        FN = np.where(on, np.asarray(ff.normal_force), 0.0)
-        self._flange_apply = (Qf, on)
-        return F, FN, np.where(on, wf, np.nan)
-
-    def _flange_fast(self, d: mujoco.MjData, pre: StepFrame):
-        """:meth:`_flange` + :meth:`_apply_flange` as two compiled calls (the contact at the
-        flange circles, then :func:`_solver_jit.flange_kernel`: the flange law of
-        mechanics.flange, the point velocities from ``cvel``, the ``xfrc_applied``). None where
-        an input is not finite (the numpy path then raises flange_force's message)."""
-        n = self.n
-        g = self._geo
-        if not (self.options.flange and g.any_wf):
-            return np.zeros((n, 3)), np.zeros(n), np.full(n, np.nan)
-        w_fl = g.w_fl  # the fixed flange circle, else the contact's (no flange point)
-        np.copyto(w_fl, pre.cp.w, where=~g.has_wf)
-        fp = self._contact_at_packed(pre.x_loc, pre.RG_loc, w_fl, g.fl)
-        F = np.empty((n, 3))
-        FN = np.empty(n)
-        wf = np.empty(n)
-        Qf = np.empty((n, 3))
-        tr = self.vehicle.track
-        ok = _jit.flange_kernel(fp, pre.R, pre.origin, g.has_wf, self.flange_w_fixed,
-                                d.xipos, d.cvel, d.subtree_com, g.rootid, self.wheel_body,
-                                self.carrier_body, float(tr.rail_lateral_stiffness),
-                                float(tr.rail_lateral_damping), g.mu, g.v_reg,
-                                d.xfrc_applied, F, FN, wf, Qf)
-        if not ok:
-            return None
-        self._flange_apply = None  # applied by the kernel
+        """Flange (second-contact) forces of §1.4.3, explicit (:mod:`wheelrail_mj.layer.flange`).
+        Returns force (n,3) world, normal force (n,), the flange point's w (n,) (NaN: none)."""
+        F, FN, wf, self._flange_apply = self._flange_stage(self._flange_model, d, pre)
         return F, FN, wf
-
-    def _flange_velocities(self, pre: StepFrame, Qf: np.ndarray, xipos: np.ndarray):
-        """Velocities (n, 3) of the material and frozen wheel points at the flange point."""
-        n = self.n
-        rw = Qf - xipos[self.wheel_body]
-        rc = Qf - xipos[self.carrier_body]
-        v_mat = np.einsum("nkv,v->nk", point_rows(pre.jpw, pre.jrw, rw, np.eye(3)[None]
-                                                  .repeat(n, 0)), pre.qvel)
-        v_frz = np.einsum("nkv,v->nk", point_rows(pre.jpc, pre.jrc, rc, np.eye(3)[None]
-                                                  .repeat(n, 0)), pre.qvel)
-        return v_mat, v_frz
 
     def _solve_system(self, pre: StepFrame, a0, H, P, h: float, engaged: np.ndarray,
                       qvel: np.ndarray, fixed_normal: np.ndarray | None = None,
@@ -1968,42 +1825,17 @@ class WheelRailSolver:
         return self._second_records(sec, lam2, ft, Ff, FNf, wf)
 
     def _second_records(self, sec: dict | None, lam2, ft, Ff, FNf, wf):
-        """The second contacts in the flange records; keeps λ₂ for the next step's friction."""
+        """The second contacts in the flange records (:mod:`wheelrail_mj.layer.records`);
+        keeps λ₂ for the next step's friction."""
         if sec is None:
             self.second_point = np.full((self.n, 3), np.nan)
             if not self.frozen:
                 self.second_prev = np.zeros(self.n)
             return Ff, FNf, wf
-        idx = sec["wheel"]
-        if self._fast:  # one compiled call, the same sums
-            n = self.n
-            sp = np.empty((n, 3))
-            Ff2, FNf2, wf2 = np.empty((n, 3)), np.empty(n), np.empty(n)
-            prev = np.empty(n) if not self.frozen else self._no_droll
-            _jit.second_records_kernel(
-                idx, np.ascontiguousarray(lam2, dtype=float), sec["normal"],
-                sec["normal"] if ft is None else ft, ft is not None, sec["Q"], sec["w"],
-                np.asarray(Ff, dtype=float), np.asarray(FNf, dtype=float),
-                np.asarray(wf, dtype=float), sp, Ff2, FNf2, wf2, prev, not self.frozen)
-            self.second_point = sp
-            if not self.frozen:
-                self.second_prev = prev
-            return Ff2, FNf2, wf2
-        fN = lam2[:, None] * sec["normal"]
-        if ft is None:
-            ft = np.zeros_like(fN)
-        on = lam2 > 0
-        self.second_point = np.full((self.n, 3), np.nan)
-        self.second_point[idx[on]] = sec["Q"][on]
-        Ff = np.array(Ff)
-        FNf = np.array(FNf)
-        wf = np.array(wf)
-        Ff[idx] += fN + ft
-        FNf[idx] += lam2
-        wf[idx] = np.where(on, sec["w"], wf[idx])
-        if not self.frozen:
-            self.second_prev = np.zeros(self.n)
-            self.second_prev[idx] = np.maximum(lam2, 0.0)
+        Ff, FNf, wf, self.second_point, prev = self._records_stage(
+            self.n, sec, lam2, ft, Ff, FNf, wf, not self.frozen, self._no_droll)
+        if prev is not None:
+            self.second_prev = prev
         return Ff, FNf, wf
 
     def _check_derail(self, d: mujoco.MjData, gap: np.ndarray, w: np.ndarray) -> None:
@@ -2028,22 +1860,7 @@ class WheelRailSolver:
         _forces.flange_numpy(self._force_model, d, *self._flange_apply, Ff)
 
     def _record(self, pre, lam, F, Ff, FNf, wf, lifting, gap) -> StepContact:
-        cp = pre.cp
-        hz = pre.hz
-        # the contact's arrays are views of the geometry's reused buffers on the fast path:
-        # the StepContact owns copies
-        return StepContact(
-            normal_force=lam, gap=np.array(gap), Q=pre.Qw, P=pre.Pw, T=pre.Tw,
-            normal=pre.nw, creepage=pre.xi, creep_force=F, saturation=pre.eps,
-            flange_force=Ff, flange_normal_force=FNf, flange_w=wf,
-            semi_axes=(pre.semi_axes if pre.semi_axes is not None else
-                       np.stack([np.asarray(hz.a), np.asarray(hz.b)], axis=1)),
-            speed=pre.speed, contact_angle=np.array(cp.contact_angle),
-            rolling_radius=np.array(cp.rolling_radius), w=np.array(cp.w),
-            lifting=lifting, engaged=self.engaged.copy(), frame_R=pre.R,
-            frame_origin=pre.origin, kalker=pre.kalker, x_local=pre.x_loc,
-            RG_local=pre.RG_loc,
-        )
+        return _records.step_record(pre, lam, F, Ff, FNf, wf, lifting, gap, self.engaged)
 
     # ------------------------------------------------------------------ contact mode
     def _contact_geoms(self, m: mujoco.MjModel) -> tuple[int, np.ndarray]:
