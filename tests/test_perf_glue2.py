@@ -17,7 +17,7 @@ import pytest
 
 from wheelrail_mj import _solver_jit as jit
 from wheelrail_mj import second_contact as sc
-from wheelrail_mj.layer import records
+from wheelrail_mj.layer import pairing, records
 
 pytestmark = pytest.mark.skipif(not jit.AVAILABLE, reason="numba not installed")
 
@@ -50,7 +50,7 @@ def test_pair_tail_kernel_matches_numpy(seed: int) -> None:
             ref_sw = sc.role_switched(p, ref)
             out = sc.ContactPairs(np.empty(n), np.empty(n), np.empty(n, dtype=bool))
             sw = np.empty(n, dtype=bool)
-            flags = jit.pair_tail_kernel(
+            flags = pairing.pair_tail_kernel(
                 pairs.main_w, pairs.second_w, pairs.swapped, do_angles,
                 angle_m if do_angles else nan, angle_2 if do_angles else nan,
                 w_least if do_angles else nan, p is not None, nan if p is None else p.main_w,

@@ -17,6 +17,7 @@ import pytest
 
 from wheelrail_mj import _solver_jit as jit
 from wheelrail_mj import second_contact as sc
+from wheelrail_mj.layer import pairing
 from wheelrail_mj.simulation import Simulation
 
 pytestmark = pytest.mark.skipif(not jit.AVAILABLE, reason="numba not installed")
@@ -49,11 +50,11 @@ def test_pair_contacts_kernel_matches_numpy(seed: int) -> None:
         ref = sc.pair_contacts(cp, eligible, prev)
         mw, sw, swp = np.empty(n), np.empty(n), np.empty(n, dtype=bool)
         nan = np.full(n, np.nan)
-        jit.pair_contacts_kernel(cw, cg, w, eligible, prev is not None,
-                                 nan if prev is None else prev.main_w,
-                                 nan if prev is None else prev.second_w,
-                                 sc.SECOND_CONTACT_WINDOW, sc.SECOND_CONTACT_MIN_SEPARATION,
-                                 mw, sw, swp)
+        pairing.pair_contacts_kernel(cw, cg, w, eligible, prev is not None,
+                                     nan if prev is None else prev.main_w,
+                                     nan if prev is None else prev.second_w,
+                                     sc.SECOND_CONTACT_WINDOW,
+                                     sc.SECOND_CONTACT_MIN_SEPARATION, mw, sw, swp)
         # a selection, no arithmetic: the very same values
         np.testing.assert_array_equal(mw, ref.main_w)
         np.testing.assert_array_equal(sw, ref.second_w)
@@ -110,18 +111,19 @@ def two_point_checks() -> dict:
     def keep(key: str, err: float) -> None:
         worst[key] = max(worst.get(key, 0.0), float(err))
 
-    pp, pf = s._pair_possible, s._pair_contacts_fast
+    # the compiled pairing versions, wrapped where the layer binds them (layer.pairing)
+    pp, pf = pairing.pair_possible_compiled, pairing.pairs_compiled
     sr, fr, ap = s._second_rows, s._apply_second_friction, s._apply_second
 
-    def pair_possible(cp, eligible):
-        a = pp(cp, eligible)
-        worst["pair_possible"] += int(a != ref(pp, cp, eligible))
+    def pair_possible(pm, cp, eligible):
+        a = pp(pm, cp, eligible)
+        worst["pair_possible"] += int(a != pairing.pair_possible_numpy(pm, cp, eligible))
         worst["pair_possible_calls"] += 1
         return a
 
-    def pair_fast(cp, eligible):
-        a = pf(cp, eligible)
-        b = sc.pair_contacts(cp, eligible, s._pairs_prev)
+    def pair_fast(pm, cp, eligible, prev):
+        a = pf(pm, cp, eligible, prev)
+        b = sc.pair_contacts(cp, eligible, prev)
         worst["pairs"] += int(not (np.array_equal(a.main_w, b.main_w, equal_nan=True)
                                    and np.array_equal(a.second_w, b.second_w, equal_nan=True)
                                    and np.array_equal(a.swapped, b.swapped)))
@@ -199,11 +201,15 @@ def two_point_checks() -> dict:
         return a
 
     s._active_set = active_set
-    s._pair_possible, s._pair_contacts_fast = pair_possible, pair_fast
+    pairing.pair_possible_compiled, pairing.pairs_compiled = pair_possible, pair_fast
+    s.set_fast(True)  # binds the wrapped versions (and again after each ref)
     s._second_rows, s._apply_second_friction, s._apply_second = (second_rows, friction,
                                                                  apply_second)
-    for _ in range(int(round((T_END - T_CHECK_FROM) / 1e-3))):
-        sim.step()
+    try:
+        for _ in range(int(round((T_END - T_CHECK_FROM) / 1e-3))):
+            sim.step()
+    finally:
+        pairing.pair_possible_compiled, pairing.pairs_compiled = pp, pf
     assert not sim.stopped, sim.stopped
     return worst
 

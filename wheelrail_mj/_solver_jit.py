@@ -414,33 +414,6 @@ def prepare_rows_kernel(packed, R, origin, x_site, frame_R, cdof, subtree_com, b
 
 
 @_jit
-def pair_possible_kernel(cw, cg, eligible, ang, lo, inv, window, min_sep, min_angle):
-    """:meth:`WheelRailSolver._pair_possible` in one pass: may any eligible wheel's two
-    least-gap candidates form a pair (both gaps ≤ ``window`` [m], ≥ ``min_sep`` [m] apart,
-    profile slope angles from the table ``ang`` (n, nt) [rad] differing by ≥ ``min_angle``)?
-
-    cw, cg : (n, K) candidate w [m] and gaps [m], sorted by gap; eligible : (n,) bool;
-    lo, inv : (n,) the table's first w [m] and 1 / its step [1/m]."""
-    n = cw.shape[0]
-    if cw.shape[1] < 2:
-        return False
-    top = ang.shape[1] - 1
-    for i in range(n):
-        if not (eligible[i] and cg[i, 1] <= window and cg[i, 0] <= window):
-            continue
-        w0 = cw[i, 0]
-        w1 = cw[i, 1]
-        if not abs(w1 - w0) >= min_sep:
-            continue
-        # int() truncates toward zero like numpy's astype(intp)
-        i0 = min(max(int((w0 - lo[i]) * inv[i]), 0), top)
-        i1 = min(max(int((w1 - lo[i]) * inv[i]), 0), top)
-        if abs(ang[i, i1] - ang[i, i0]) >= min_angle:
-            return True
-    return False
-
-
-@_jit
 def solve_inputs_kernel(in_contact, creep, eps, speed, C, gap, cos_a, idx_n, gap_extra, beta,
                         h, E, b_normal):
     """The layer system's creep gains ``E_i = ε_i C_i / V_i`` (zero off contact or without
@@ -458,57 +431,6 @@ def solve_inputs_kernel(in_contact, creep, eps, speed, C, gap, cos_a, idx_n, gap
         b_normal[r] = -beta * (gap[i] * cos_a[i]) / h
     for r in range(gap_extra.shape[0]):
         b_normal[k + r] = -beta * gap_extra[r] / h
-
-
-@_jit
-def pair_contacts_kernel(cw, cg, w, eligible, has_prev, prev_main, prev_second, window,
-                         min_sep, main_w, second_w, swapped):
-    """:func:`wheelrail_mj.second_contact.pair_contacts` written out per wheel (same rules:
-    the main contact nearest last step's main w, the second nearest last step's second w or
-    the least-gap other candidate; a pair needs both gaps ≤ ``window`` and ≥ ``min_sep``
-    apart). Outputs main_w, second_w (NaN: unpaired), swapped (n,)."""
-    n, K = cw.shape
-    for i in range(n):
-        im = 0
-        is_ = 1
-        if K < 2:
-            main_w[i] = w[i]
-            second_w[i] = np.nan
-            swapped[i] = False
-            continue
-        if has_prev:
-            track = eligible[i] and np.isfinite(prev_main[i])
-            if track:
-                best = np.inf
-                im = 0
-                for c in range(K):
-                    dv = abs(cw[i, c] - prev_main[i]) if np.isfinite(cw[i, c]) else np.inf
-                    if dv < best:
-                        best = dv
-                        im = c
-            else:
-                im = 0
-            if track and np.isfinite(prev_second[i]):
-                best = np.inf
-                is_ = 0
-                for c in range(K):
-                    if c == im or not np.isfinite(cw[i, c]):
-                        continue
-                    dv = abs(cw[i, c] - prev_second[i])
-                    if dv < best:
-                        best = dv
-                        is_ = c
-            else:
-                is_ = 1 if im == 0 else 0
-        wm = cw[i, im]
-        ws = cw[i, is_]
-        gm = cg[i, im]
-        gs = cg[i, is_]
-        pair = (eligible[i] and np.isfinite(ws) and np.isfinite(gs) and np.isfinite(gm)
-                and max(gm, gs) <= window and abs(ws - wm) >= min_sep)
-        main_w[i] = wm if pair else w[i]
-        second_w[i] = ws if pair else np.nan
-        swapped[i] = pair and im != 0
 
 
 @_jit
@@ -573,44 +495,3 @@ def second_rows_kernel(fp, idx, R, origin, carrier, wheel, x_site, frame_R, cdof
                 acc += rows[m + 3 * k + a, j] * qvel[j]
             v_mat[k, a] = acc
     return any_rate
-
-
-@_jit
-def pair_tail_kernel(main_w, second_w, swapped, do_angles, angle_m, angle_2, w_least,
-                     has_prev, prev_main, prev_second, min_angle, out_main, out_second,
-                     out_swapped, switched):
-    """:func:`wheelrail_mj.second_contact.keep_distinct_angles` (where ``do_angles``: unpair
-    the wheels whose two contact angles differ by less than ``min_angle``, they keep
-    ``w_least``) then :func:`~wheelrail_mj.second_contact.role_switched` against last step's
-    pairs (``has_prev``; ``prev_main``, ``prev_second`` (n,)), written out per wheel (same
-    rules). Outputs (n,): the pairs' main_w, second_w (NaN: unpaired), swapped, and switched.
-
-    Returns
-    -------
-    flags : int   bit 0: a wheel has a second contact, bit 1: one switched, bit 2: one swapped
-    """
-    n = main_w.shape[0]
-    flags = 0
-    for i in range(n):
-        has = np.isfinite(second_w[i])
-        keep = has
-        if do_angles:
-            keep = has and abs(angle_2[i] - angle_m[i]) >= min_angle
-            out_main[i] = main_w[i] if keep else w_least[i]
-            out_second[i] = second_w[i] if keep else np.nan
-            out_swapped[i] = swapped[i] and keep
-        else:
-            out_main[i] = main_w[i]
-            out_second[i] = second_w[i]
-            out_swapped[i] = swapped[i]
-        sw = False
-        if has_prev and np.isfinite(prev_second[i]):
-            sw = abs(out_main[i] - prev_second[i]) < abs(out_main[i] - prev_main[i])
-        switched[i] = sw
-        if keep:
-            flags |= 1
-        if sw:
-            flags |= 2
-        if out_swapped[i]:
-            flags |= 4
-    return flags

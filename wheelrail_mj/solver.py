@@ -152,6 +152,7 @@ from wheelrail_mj.layer import events as _events
 from wheelrail_mj.layer import flange as _flange
 from wheelrail_mj.layer import forces as _forces
 from wheelrail_mj.layer import jump as _jump
+from wheelrail_mj.layer import pairing as _pairing
 from wheelrail_mj.layer import records as _records
 from wheelrail_mj.layer import response as _response
 from wheelrail_mj.layer import selection as _selection
@@ -394,6 +395,8 @@ class WheelRailSolver:
             track=v.track, mu=v.mu, wheel=self.wheel_body, carrier=self.carrier_body,
             point_rows=self._point_rows_fast, rows_body=self._fl_body, rows_dir=self._fl_dir,
             rows_rot=self._fl_rot, rows_out=self._fl_rows, geo=None)
+        self._pair_model = _pairing.PairModel(n=self.n, surfaces=self.surfaces,
+                                              scratch=self._no_droll)
         self._bind_stages()
         self.reset()
 
@@ -428,6 +431,10 @@ class WheelRailSolver:
         self._flange_stage = (_flange.flange_compiled if packed and self._geo.fl_fused
                               else _flange.flange_numpy_compiled_rows if fast
                               else _flange.flange_numpy)
+        self._pair_possible = (_pairing.pair_possible_compiled if fast
+                               else _pairing.pair_possible_numpy)
+        self._pairs_stage = _pairing.pairs_compiled if fast else _pairing.pairs_numpy
+        self._pair_tail = _pairing.pair_tail_compiled if fast else _pairing.pair_tail_numpy
         self._creep_stage = (_creep.creep_terms_compiled
                              if fast and self._creep_model.plan is not None
                              else _creep.creep_terms_numpy)
@@ -453,7 +460,7 @@ class WheelRailSolver:
         self._pairs: _sc.ContactPairs | None = None
         self._pairs_prev: _sc.ContactPairs | None = None
         self._pair_eligible: np.ndarray | None = None
-        self._slope_table: tuple | None = None
+        self._pair_model.slope_table = None
         self.events: list[LiftEvent] = []
         self.stop_requested = False
         self.last: StepContact | None = None
@@ -684,14 +691,14 @@ class WheelRailSolver:
         eligible = self._pair_eligible
         if eligible is None:
             eligible = self._pair_eligible = ~np.isfinite(self.flange_w_fixed)
+        pm = self._pair_model
         if not eligible.any() or (self._pairs_prev is None
-                                  and not self._pair_possible(cp, eligible)):
+                                  and not self._pair_possible(pm, cp, eligible)):
             self._pairs_prev = None
             return cp
-        pairs = (self._pair_contacts_fast(cp, eligible) if self._fast
-                 else _sc.pair_contacts(cp, eligible, self._pairs_prev))
+        pairs = self._pairs_stage(pm, cp, eligible, self._pairs_prev)
+        angle_m = angle_2 = w_least = None  # the tail's angle test only where pairs exist
         rows_m = None
-        tail = None  # (pairs, switched, flags) of the compiled tail
         if pairs.has_second.any():
             has = pairs.has_second
             w2 = np.where(has, pairs.second_w, pairs.main_w)
@@ -710,20 +717,9 @@ class WheelRailSolver:
                 f2 = self.geometry.contact_at(self.surfaces, x_loc, RG_loc, w2)
                 angle_m = np.asarray(fm.contact_angle)
             self._second_fp = f2
-            if self._fast:
-                tail = self._pair_tail_fast(pairs, angle_m, f2.contact_angle, cp.w)
-            else:
-                pairs = _sc.keep_distinct_angles(pairs, angle_m,
-                                                 np.asarray(f2.contact_angle),
-                                                 np.asarray(cp.w))
-        if tail is None and self._fast:
-            tail = self._pair_tail_fast(pairs, None, None, None)
-        if tail is not None:
-            pairs, switched, flags = tail
-        else:
-            switched = _sc.role_switched(self._pairs_prev, pairs)
-            flags = ((1 if pairs.has_second.any() else 0) | (2 if switched.any() else 0)
-                     | (4 if pairs.swapped.any() else 0))
+            angle_2, w_least = f2.contact_angle, cp.w
+        pairs, switched, flags = self._pair_tail(pm, pairs, self._pairs_prev, angle_m, angle_2,
+                                                 w_least)
         if flags & 2 and not self.frozen:
             # the main contact continues last step's second one: its λ history and state
             sp = self.second_prev.copy()
@@ -753,65 +749,6 @@ class WheelRailSolver:
         object.__setattr__(f2, "n_candidates", buf[0][:, O_NCAND].astype(np.intp))
         object.__setattr__(f2, "valid", buf[0][:, O_VALID] != 0.0)
         return f2
-
-    def _pair_tail_fast(self, pairs: _sc.ContactPairs, angle_m, angle_2, w_least):
-        """second_contact.keep_distinct_angles (where ``angle_m`` is given) and role_switched
-        as one compiled call (:func:`_solver_jit.pair_tail_kernel`). Returns (pairs, switched
-        (n,) bool, flags: bit 0 a second contact, 1 a switch, 2 a swap)."""
-        n = self.n
-        prev = self._pairs_prev
-        nan = self._no_droll
-        out = _sc.ContactPairs(np.empty(n), np.empty(n), np.empty(n, dtype=np.bool_))
-        switched = np.empty(n, dtype=np.bool_)
-        do = angle_m is not None
-        flags = _jit.pair_tail_kernel(
-            pairs.main_w, pairs.second_w, pairs.swapped, do, angle_m if do else nan,
-            angle_2 if do else nan, w_least if do else nan, prev is not None,
-            nan if prev is None else prev.main_w, nan if prev is None else prev.second_w,
-            _sc.SECOND_CONTACT_MIN_ANGLE, out.main_w, out.second_w, out.swapped, switched)
-        return out, switched, flags
-
-    def _pair_possible(self, cp: Any, eligible: np.ndarray) -> bool:
-        """Quick test before the pairing: may any wheel's two least-gap minima form a pair
-        (both within the window, far enough apart, contact angles different enough)? The
-        angles from a table of the wheel profile's slope angle atan ρ'(w), made once: the two
-        points of one wheel share its roll, so their contact angles differ by the difference of
-        the profile angles."""
-        cw, cg = cp.candidate_w, cp.candidate_gap
-        win = _sc.SECOND_CONTACT_WINDOW
-        if self._fast and self._slope_table is not None:
-            ang, lo, inv = self._slope_table
-            return _jit.pair_possible_kernel(
-                cw, cg, eligible, ang, lo, inv, win, _sc.SECOND_CONTACT_MIN_SEPARATION,
-                0.8 * _sc.SECOND_CONTACT_MIN_ANGLE)
-        ok = eligible & (cg[:, 1] <= win) & (cg[:, 0] <= win)
-        if not ok.any():
-            return False
-        idx = np.flatnonzero(ok)
-        w0, w1 = cw[idx, 0], cw[idx, 1]
-        far = np.abs(w1 - w0) >= _sc.SECOND_CONTACT_MIN_SEPARATION
-        if not far.any():
-            return False
-        tab = self._slope_table
-        if tab is None:
-            S = self.surfaces
-            grid = S.w_lo[:, None] + (S.w_hi - S.w_lo)[:, None] * np.linspace(0.0, 1.0, 4096)
-            tab = self._slope_table = (
-                np.ascontiguousarray(np.arctan(S.wheel_fast.eval(grid)[1])),
-                np.ascontiguousarray(S.w_lo, dtype=float),
-                np.ascontiguousarray(4095.0 / (S.w_hi - S.w_lo), dtype=float))
-        ang, lo, inv = tab
-        if self._fast:  # the same test as one compiled pass (_solver_jit.pair_possible_kernel)
-            return _jit.pair_possible_kernel(
-                cw, cg, eligible, ang, lo, inv, _sc.SECOND_CONTACT_WINDOW,
-                _sc.SECOND_CONTACT_MIN_SEPARATION, 0.8 * _sc.SECOND_CONTACT_MIN_ANGLE)
-        # (both candidates are finite where their gaps passed the window test)
-        i0 = np.minimum(np.maximum(((w0 - lo[idx]) * inv[idx]).astype(np.intp), 0), 4095)
-        i1 = np.minimum(np.maximum(((w1 - lo[idx]) * inv[idx]).astype(np.intp), 0), 4095)
-        # 0.8: the table's grid (130 mm / 4096) and the contact angle's deviation from the
-        # profile angle at a point off the exact root leave this much margin
-        da = np.abs(ang[idx, i1] - ang[idx, i0])
-        return bool((far & (da >= 0.8 * _sc.SECOND_CONTACT_MIN_ANGLE)).any())
 
     def _second_rows(self, m: mujoco.MjModel, d: mujoco.MjData, pre: StepFrame) -> dict | None:
         """The second contacts of this step's pairs: points, normals, gaps and rows.
@@ -878,21 +815,6 @@ class WheelRailSolver:
         return dict(wheel=idx, w=self._pairs.second_w[idx], Q=Q, normal=normal, gap=gap, J=J,
                     J_rate=J_rate if rate else J, v_material=v_mat,
                     carrier=self.carrier_body[idx], wheel_body=self.wheel_body[idx])
-
-    def _pair_contacts_fast(self, cp: Any, eligible: np.ndarray) -> _sc.ContactPairs:
-        """:func:`second_contact.pair_contacts` as one compiled call
-        (:func:`_solver_jit.pair_contacts_kernel`)."""
-        n = self.n
-        prev = self._pairs_prev
-        main_w, second_w = np.empty(n), np.empty(n)
-        swapped = np.empty(n, dtype=np.bool_)
-        nan = self._no_droll if prev is None else None
-        _jit.pair_contacts_kernel(
-            cp.candidate_w, cp.candidate_gap, cp.w, eligible, prev is not None,
-            nan if prev is None else prev.main_w, nan if prev is None else prev.second_w,
-            _sc.SECOND_CONTACT_WINDOW, _sc.SECOND_CONTACT_MIN_SEPARATION, main_w, second_w,
-            swapped)
-        return _sc.ContactPairs(main_w, second_w, swapped)
 
     def _tread_contact(self, cp: Any, x_loc: np.ndarray, RG_loc: np.ndarray) -> Any:
         """On a wheel with a fixed flange point (``flange=``, §1.4.3) the normal contact is the
