@@ -15,9 +15,10 @@ arithmetic in three compiled calls:
   :func:`local_coords_kernel` (G and RG in {IC}), :func:`tread_select_kernel` (the tread
   contact of a wheel with a fixed flange point), :func:`prepare_rows_kernel` (world contact
   frames, the 6n rows, their products with qvel along the dof chains, the mechanics inputs),
-  :func:`creep_outputs_kernel`, :func:`flange_kernel` (§1.4.3 flange force and its
-  ``xfrc_applied``) and :func:`apply_contact_kernel` (the solution's forces as ``xfrc_applied``),
-  each replacing ~10 small numpy calls of 1–3 µs each.
+  :func:`second_rows_kernel` (the second contacts' rows) and :func:`solve_inputs_kernel`, each
+  replacing ~10 small numpy calls of 1–3 µs each. The stages' own kernels (flange, pairing,
+  records, forces, events, creep outputs) live next to their numpy twins in
+  :mod:`wheelrail_mj.layer`.
 
 numba is optional: without it :data:`AVAILABLE` is False and the solver runs its numpy path.
 Compilation is cached on disk (``cache=True``): only the very first run on an install compiles.
