@@ -5,20 +5,19 @@ constrained Hessian and the (4n × 4n) system with ~150 small numpy calls per st
 of interpreter and dispatch overhead for arrays of a dozen wheels. These kernels do the same
 arithmetic in three compiled calls:
 
-- :func:`point_rows_kernel`: rows ``dᵀ J_Q`` (1.14–1.15, 1.27–1.29) straight from MuJoCo's
-  ``cdof`` along each body's dof chain (what ``mj_jac`` does), instead of one ``mj_jacBodyCom``
-  call per body plus einsums;
+- ``layer.rows.point_rows_kernel``: rows ``dᵀ J_Q`` (1.14–1.15, 1.27–1.29) straight from
+  MuJoCo's ``cdof`` along each body's dof chain (what ``mj_jac`` does), instead of one
+  ``mj_jacBodyCom`` call per body plus einsums;
 - :func:`solve_system_kernel`: ``H = M + J_cᵀ diag(efc_D) J_c`` over MuJoCo's active rows
   (from its sparse ``efc_J``), ``G = h K⁻¹ M H⁻¹ [J_nᵀ J_tᵀ]``, the (k × k) system for λ and the
   implicit creep forces, and its solution: the equations of ``WheelRailSolver._solve_system``;
 - the per-step glue on the contact kernels' packed rows:
   :func:`local_coords_kernel` (G and RG in {IC}), :func:`tread_select_kernel` (the tread
   contact of a wheel with a fixed flange point), :func:`prepare_rows_kernel` (world contact
-  frames, the 6n rows, their products with qvel along the dof chains, the mechanics inputs),
-  :func:`second_rows_kernel` (the second contacts' rows) and :func:`solve_inputs_kernel`, each
-  replacing ~10 small numpy calls of 1–3 µs each. The stages' own kernels (flange, pairing,
-  records, forces, events, creep outputs) live next to their numpy twins in
-  :mod:`wheelrail_mj.layer`.
+  frames, the 6n rows, their products with qvel along the dof chains, the mechanics inputs)
+  and :func:`solve_inputs_kernel`, each replacing ~10 small numpy calls of 1–3 µs each. The
+  stages' own kernels (flange, pairing, records, second rows, forces, events, creep outputs)
+  live next to their numpy twins in :mod:`wheelrail_mj.layer`.
 
 numba is optional: without it :data:`AVAILABLE` is False and the solver runs its numpy path.
 Compilation is cached on disk (``cache=True``): only the very first run on an install compiles.
@@ -32,7 +31,6 @@ from .jit import AVAILABLE  # noqa: F401 - re-exported: solver checks _jit.AVAIL
 from .jit import jit as _jit
 from .kernels.layout import (
     O_CURV,
-    O_GAP,
     O_P,
     O_Q,
     O_R,
@@ -116,54 +114,6 @@ def layer_solve(JG, ri, kg, kn, E, theta_min, stiffness_out, b_normal, Jv, impli
             rhs[a_] = -acc
         A[a_, a_] += 1.0
     return np.linalg.solve(A, rhs)
-
-
-@_jit
-def point_rows_kernel(cdof, subtree_com, body_rootid, body_dofadr, body_dofnum, body_parentid,
-                      dof_parentid, body, point, dirs, rotational, out, clear=True):
-    """Rows ``dᵀ Jp(point)`` (translational) or ``dᵀ Jr`` (rotational) of points on bodies.
-
-    Parameters
-    ----------
-    cdof : (nv, 6)        MuJoCo's ``cdof`` (rotation, translation) about the subtree centres
-    subtree_com : (nbody, 3) [m]
-    body_rootid, body_dofadr, body_dofnum, body_parentid : (nbody,) int
-    dof_parentid : (nv,) int
-    body : (m,) int       body of each row
-    point : (m, 3) [m]    world point of each row (ignored for rotational rows)
-    dirs : (m, 3)         direction d of each row, world
-    rotational : (m,) bool
-    out : (m, nv)         written: the rows (zero outside each body's dof chain)
-    clear : bool          zero each row first; False only for a buffer that is zero off the
-                          chains and keeps the same body per row (the solver's row buffers:
-                          then O(chain) per row instead of O(nv), linear in a train)
-    """
-    m = body.shape[0]
-    for r in range(m):
-        if clear:
-            for j in range(out.shape[1]):
-                out[r, j] = 0.0
-        b = body[r]
-        while b > 0 and body_dofnum[b] == 0:  # a welded body moves with its parent's dofs
-            b = body_parentid[b]
-        if b <= 0:
-            continue
-        root = body_rootid[b]
-        ox = point[r, 0] - subtree_com[root, 0]
-        oy = point[r, 1] - subtree_com[root, 1]
-        oz = point[r, 2] - subtree_com[root, 2]
-        dx, dy, dz = dirs[r, 0], dirs[r, 1], dirs[r, 2]
-        j = body_dofadr[b] + body_dofnum[b] - 1
-        while j >= 0:
-            wx, wy, wz = cdof[j, 0], cdof[j, 1], cdof[j, 2]
-            if rotational[r]:
-                out[r, j] = dx * wx + dy * wy + dz * wz
-            else:
-                vx = cdof[j, 3] + wy * oz - wz * oy
-                vy = cdof[j, 4] + wz * ox - wx * oz
-                vz = cdof[j, 5] + wx * oy - wy * ox
-                out[r, j] = dx * vx + dy * vy + dz * vz
-            j = dof_parentid[j]
 
 
 @_jit
@@ -432,67 +382,3 @@ def solve_inputs_kernel(in_contact, creep, eps, speed, C, gap, cos_a, idx_n, gap
         b_normal[r] = -beta * (gap[i] * cos_a[i]) / h
     for r in range(gap_extra.shape[0]):
         b_normal[k + r] = -beta * gap_extra[r] / h
-
-
-@_jit
-def second_rows_kernel(fp, idx, R, origin, carrier, wheel, x_site, frame_R, cdof, subtree_com,
-                       body_rootid, body_dofadr, body_dofnum, body_parentid, dof_parentid, qvel,
-                       droll, use_droll, Q, normal, gap, J, J_rate, v_mat):
-    """:meth:`WheelRailSolver._second_rows` on the packed rows ``fp`` (n, N_OUT) of the second
-    contacts (contact_at at their w): for the m paired wheels ``idx`` the world point Q (m, 3),
-    normal (m, 3), normal gap h1 cos α (m,), the normal rows J (m, nv) (1.14–1.15), J_rate (m,
-    nv) with the track frame's roll rate (``droll`` (n,) dφ/ds, where ``use_droll``) and the
-    wheel's material point velocity v_mat (m, 3) at Q. Returns whether J_rate differs from J
-    (else J_rate is left unwritten)."""
-    m = idx.shape[0]
-    nv = qvel.shape[0]
-    body = np.empty(5 * m, dtype=np.int64)
-    pts = np.empty((5 * m, 3))
-    dirs = np.zeros((5 * m, 3))
-    rot = np.zeros(5 * m, dtype=np.bool_)
-    coef = np.zeros(m)
-    any_rate = False
-    for k in range(m):
-        i = idx[k]
-        for c in range(3):
-            q = origin[i, c]
-            nn = 0.0
-            for j in range(3):
-                q += fp[i, O_Q + j] * R[i, j, c]
-                nn += fp[i, O_R + 6 + j] * R[i, j, c]
-            Q[k, c] = q
-            normal[k, c] = nn
-        ta = fp[i, O_TANA]
-        ca = 1.0 / np.sqrt(1.0 + ta * ta)
-        gap[k] = fp[i, O_GAP] * ca
-        body[k] = carrier[i]
-        body[4 * m + k] = carrier[i]
-        for c in range(3):
-            pts[k, c] = Q[k, c]
-            dirs[k, c] = normal[k, c]
-            pts[4 * m + k, c] = x_site[i, c]
-            dirs[4 * m + k, c] = frame_R[i, 0, c]
-        for a in range(3):
-            r = m + 3 * k + a
-            body[r] = wheel[i]
-            for c in range(3):
-                pts[r, c] = Q[k, c]
-            dirs[r, a] = 1.0
-        if use_droll and droll[i] != 0.0:
-            any_rate = True
-            coef[k] = -droll[i] * (fp[i, O_Q + 1] + ta * fp[i, O_Q + 2]) * ca
-    rows = np.zeros((5 * m, nv))
-    point_rows_kernel(cdof, subtree_com, body_rootid, body_dofadr, body_dofnum, body_parentid,
-                      dof_parentid, body, pts, dirs, rot, rows, False)
-    for k in range(m):
-        for j in range(nv):
-            J[k, j] = rows[k, j]
-        if any_rate:
-            for j in range(nv):
-                J_rate[k, j] = rows[k, j] + coef[k] * rows[4 * m + k, j]
-        for a in range(3):
-            acc = 0.0
-            for j in range(nv):
-                acc += rows[m + 3 * k + a, j] * qvel[j]
-            v_mat[k, a] = acc
-    return any_rate

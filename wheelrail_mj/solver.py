@@ -155,6 +155,7 @@ from wheelrail_mj.layer import jump as _jump
 from wheelrail_mj.layer import pairing as _pairing
 from wheelrail_mj.layer import records as _records
 from wheelrail_mj.layer import response as _response
+from wheelrail_mj.layer import rows as _rows
 from wheelrail_mj.layer import selection as _selection
 from wheelrail_mj.layer.events import LIFT_DERAIL_GAP, LiftEvent  # noqa: F401 - public here
 from wheelrail_mj.layer.frame import PackedGeometry, StepFrame
@@ -397,6 +398,9 @@ class WheelRailSolver:
             rows_rot=self._fl_rot, rows_out=self._fl_rows, geo=None)
         self._pair_model = _pairing.PairModel(n=self.n, surfaces=self.surfaces,
                                               scratch=self._no_droll)
+        self._second_rows_model = _rows.SecondRowsModel(
+            carrier=self.carrier_body, wheel=self.wheel_body, site_ids=self.site_ids,
+            tree=self._tree, scratch=self._no_droll, geo=None)
         self._bind_stages()
         self.reset()
 
@@ -435,6 +439,8 @@ class WheelRailSolver:
                                else _pairing.pair_possible_numpy)
         self._pairs_stage = _pairing.pairs_compiled if fast else _pairing.pairs_numpy
         self._pair_tail = _pairing.pair_tail_compiled if fast else _pairing.pair_tail_numpy
+        self._second_rows_model.geo = self._flange_model.geo
+        self._second_rows_stage = _rows.second_rows_compiled if fast else _rows.second_rows_numpy
         self._creep_stage = (_creep.creep_terms_compiled
                              if fast and self._creep_model.plan is not None
                              else _creep.creep_terms_numpy)
@@ -764,57 +770,8 @@ class WheelRailSolver:
         has = pairs.has_second
         idx = np.flatnonzero(has)
         fp = self._second_fp  # evaluated by _pair_contacts at this step's pose
-        if (self._fast and self._geo_ready() and self._geo.pair_bufs is not None
-                and fp.w.base is self._geo.pair_bufs[1][0]):  # the packed evaluation
-            return self._second_rows_fast(d, pre, idx)
-        R, origin = pre.R[idx], pre.origin[idx]
-        Q_loc = np.asarray(fp.Q)[idx]
-        Q = origin[:, :] + np.einsum("nj,nji->ni", Q_loc, R)
-        normal = np.einsum("nj,nji->ni", np.asarray(fp.R)[idx, 2, :], R)
-        tan_a = np.asarray(fp.tan_alpha)[idx]
-        cos_a = 1.0 / np.sqrt(1.0 + tan_a * tan_a)
-        gap = np.asarray(fp.gap)[idx] * cos_a
-        m_ = idx.size
-        carrier = np.asarray(self.carrier_body, dtype=np.int64)[idx]
-        wheel = np.asarray(self.wheel_body, dtype=np.int64)[idx]
-        x_site = np.asarray(d.site_xpos)[np.asarray(self.site_ids)[idx]]
-        body = np.concatenate([carrier, np.repeat(wheel, 3), carrier])
-        pts = np.concatenate([Q, np.repeat(Q, 3, axis=0), x_site])
-        dirs = np.concatenate([normal, np.tile(np.eye(3), (m_, 1)),
-                               np.asarray(self._frame_R)[idx, 0, :]])
-        rows = np.zeros((5 * m_, d.qvel.shape[0]))
-        _jit.point_rows_kernel(d.cdof, d.subtree_com, *self._tree, body, pts, dirs,
-                               np.zeros(5 * m_, dtype=np.bool_), rows, True)
-        qvel = pre.qvel
-        J = rows[:m_]
-        J_rate = J
-        if self._droll is not None:  # the cant ramp's roll rate at the wheel, from _prepare
-            droll = self._droll[idx]
-            if droll.any():
-                dh_ds = -droll * (Q_loc[:, 1] + tan_a * Q_loc[:, 2])
-                J_rate = J + (dh_ds * cos_a)[:, None] * rows[4 * m_:]
-        v_mat = (rows[m_: 4 * m_] @ qvel).reshape(m_, 3)
-        return dict(wheel=idx, w=pairs.second_w[idx], Q=Q, normal=normal, gap=gap, J=J,
-                    J_rate=J_rate, v_material=v_mat, carrier=carrier, wheel_body=wheel)
-
-    def _second_rows_fast(self, d: mujoco.MjData, pre: StepFrame, idx: np.ndarray) -> dict:
-        """:meth:`_second_rows` as one compiled call on the packed rows of the second contacts
-        (:func:`_solver_jit.second_rows_kernel`, same equations)."""
-        m_ = idx.size
-        nv = d.qvel.shape[0]
-        Q, normal = np.empty((m_, 3)), np.empty((m_, 3))
-        gap, v_mat = np.empty(m_), np.empty((m_, 3))
-        J, J_rate = np.empty((m_, nv)), np.empty((m_, nv))
-        droll = self._droll
-        fp = self._geo.pair_bufs[1][0]
-        rate = _jit.second_rows_kernel(
-            fp, idx, pre.R, pre.origin, self.carrier_body, self.wheel_body,
-            self._geo.x_site, self._frame_R, d.cdof, d.subtree_com, *self._tree,
-            pre.qvel, self._no_droll if droll is None else droll, droll is not None, Q,
-            normal, gap, J, J_rate, v_mat)
-        return dict(wheel=idx, w=self._pairs.second_w[idx], Q=Q, normal=normal, gap=gap, J=J,
-                    J_rate=J_rate if rate else J, v_material=v_mat,
-                    carrier=self.carrier_body[idx], wheel_body=self.wheel_body[idx])
+        return self._second_rows_stage(self._second_rows_model, d, pre, pairs, idx, fp,
+                                       self._droll, self._frame_R)
 
     def _tread_contact(self, cp: Any, x_loc: np.ndarray, RG_loc: np.ndarray) -> Any:
         """On a wheel with a fixed flange point (``flange=``, §1.4.3) the normal contact is the
@@ -1078,7 +1035,7 @@ class WheelRailSolver:
         rootid, dofadr, dofnum, parentid, dofpar = self._tree
         # out is one of the solver's zero-initialised row buffers with fixed row bodies: only
         # the chains are written (clear=False), the rest stays zero
-        _jit.point_rows_kernel(d.cdof, d.subtree_com, rootid, dofadr, dofnum, parentid, dofpar,
+        _rows.point_rows_kernel(d.cdof, d.subtree_com, rootid, dofadr, dofnum, parentid, dofpar,
                                body, point, dirs, rot, out, False)
         return out
 

@@ -5,6 +5,8 @@
 * the stages moved out of :class:`wheelrail_mj.solver.WheelRailSolver` so far, each with its
   numpy and compiled versions of one signature: :mod:`.creep` (creep terms, with
   :mod:`.creep_fused`), :mod:`.response` (MuJoCo's response), :mod:`.selection` (candidate rows
-  of the unilateral solve), :mod:`.forces` (forces into MuJoCo), :mod:`.jump` (contact-jump
+  of the unilateral solve), :mod:`.forces` (forces into MuJoCo), :mod:`.flange` (the flange
+  force of §1.4.3), :mod:`.pairing` (two-point pairing), :mod:`.rows` (point rows, the second
+  contacts' rows), :mod:`.records` (the step's record), :mod:`.jump` (contact-jump
   correction), :mod:`.events` (lift, landing, derailment).
 """
