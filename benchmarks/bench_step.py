@@ -205,7 +205,17 @@ def _kernel_entry_points() -> list[tuple[object, str, str]]:
     """(module, name, group) of every compiled (numba) entry point the fast path calls."""
     from wheelrail_mj import _solver_sparse
     from wheelrail_mj.kernels import geometry_kernel, mechanics_kernel
-    from wheelrail_mj.layer import creep, creep_fused, events, flange, forces, pairing, records
+    from wheelrail_mj.layer import (
+        creep,
+        creep_fused,
+        events,
+        flange,
+        forces,
+        pairing,
+        records,
+        rows,
+        tread,
+    )
 
     groups = [(geometry_kernel, "contact search (12 wheels, warm-started)"),
               (track_mod, "local track frames (solver, drive)"),
@@ -218,6 +228,8 @@ def _kernel_entry_points() -> list[tuple[object, str, str]]:
               (flange, "rows, flange, forces, two-point, inputs"),
               (pairing, "rows, flange, forces, two-point, inputs"),
               (records, "rows, flange, forces, two-point, inputs"),
+              (rows, "rows, flange, forces, two-point, inputs"),
+              (tread, "rows, flange, forces, two-point, inputs"),
               (_solver_sparse, "sparse Woodbury solve (+ a0, H⁻¹ f)")]
     out = []
     for mod, group in groups:

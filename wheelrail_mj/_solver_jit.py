@@ -12,11 +12,11 @@ arithmetic in three compiled calls:
   (from its sparse ``efc_J``), ``G = h K⁻¹ M H⁻¹ [J_nᵀ J_tᵀ]``, the (k × k) system for λ and the
   implicit creep forces, and its solution: the equations of ``WheelRailSolver._solve_system``;
 - the per-step glue on the contact kernels' packed rows:
-  :func:`local_coords_kernel` (G and RG in {IC}), :func:`tread_select_kernel` (the tread
-  contact of a wheel with a fixed flange point), :func:`prepare_rows_kernel` (world contact
+  :func:`local_coords_kernel` (G and RG in {IC}), :func:`prepare_rows_kernel` (world contact
   frames, the 6n rows, their products with qvel along the dof chains, the mechanics inputs)
   and :func:`solve_inputs_kernel`, each replacing ~10 small numpy calls of 1–3 µs each. The
-  stages' own kernels (flange, pairing, records, second rows, forces, events, creep outputs)
+  stages' own kernels (tread choice, flange, pairing, records, second rows, forces, events,
+  creep outputs)
   live next to their numpy twins in :mod:`wheelrail_mj.layer`.
 
 numba is optional: without it :data:`AVAILABLE` is False and the solver runs its numpy path.
@@ -36,7 +36,6 @@ from .kernels.layout import (
     O_R,
     O_T,
     O_TANA,
-    O_W,
 )
 
 # creep_theta's stiff-mode guard θ = max(θ_min, 1 − THETA_GUARD / x) (solver.creep_theta)
@@ -215,34 +214,6 @@ def local_coords_kernel(site_xpos, site_xmat, site_ids, R, origin, x_site, x_loc
                     # RG[a, k] = xmat[k, a]
                     acc += site_xmat[sid, 3 * k + a] * R[i, b, k]
                 RG_loc[i, a, b] = acc
-
-
-@_jit
-def tread_select_kernel(packed, cand_w, cand_g, has_wf, side, bound, w_sel, bad):
-    """Wheels whose contact lies in the flange zone (``w·side < bound``) with a candidate on
-    the tread side (``cand_w·side ≥ bound``, least gap): writes w_sel (n,) (that candidate, else
-    the contact's w) and bad (n,) bool; returns how many (WheelRailSolver._tread_contact)."""
-    n = packed.shape[0]
-    count = 0
-    for i in range(n):
-        w = packed[i, O_W]
-        w_sel[i] = w
-        bad[i] = False
-        if not has_wf[i] or not (w * side[i] < bound[i]):
-            continue
-        best = np.inf
-        kbest = -1
-        for k in range(cand_w.shape[1]):
-            c = cand_w[i, k]
-            g = cand_g[i, k] if np.isfinite(c) and c * side[i] >= bound[i] else np.inf
-            if kbest < 0 or g < best:  # np.argmin: the first of equal minima
-                best = g
-                kbest = k
-        if np.isfinite(best):
-            w_sel[i] = cand_w[i, kbest]
-            bad[i] = True
-            count += 1
-    return count
 
 
 @_jit

@@ -157,6 +157,7 @@ from wheelrail_mj.layer import records as _records
 from wheelrail_mj.layer import response as _response
 from wheelrail_mj.layer import rows as _rows
 from wheelrail_mj.layer import selection as _selection
+from wheelrail_mj.layer import tread as _tread
 from wheelrail_mj.layer.events import LIFT_DERAIL_GAP, LiftEvent  # noqa: F401 - public here
 from wheelrail_mj.layer.frame import PackedGeometry, StepFrame
 from wheelrail_mj.layer.records import StepContact  # noqa: F401 - public here
@@ -169,6 +170,7 @@ from wheelrail_mj.layer.response import (  # noqa: F401 - public here
 from wheelrail_mj.layer.rows import cross as _cross
 from wheelrail_mj.layer.rows import point_rows
 from wheelrail_mj.layer.selection import CANDIDATE_GAP_G  # noqa: F401 - public here
+from wheelrail_mj.layer.tread import FLANGE_ZONE_FRACTION
 
 # Velocity-level stabilisation gain β of h1 (1.4): the step's normal rows hold
 # J_n v⁺ = −β g / h. That is MuJoCo's reference acceleration J a = −b J v − k g integrated by
@@ -196,11 +198,6 @@ LCP_MAX_SOLVES_PER_ROW = 3
 LCP_SCREEN_SPEED = 1e-3
 # Arc-length step (m) of the central difference of the track roll (cant ramps, §1.2.2).
 FRAME_RATE_DS = 0.05
-# A main contact flange-side of this fraction of a fixed flange point's s (wheels with
-# ``flange=``, §1.4.3) is in the flange zone: the tread candidate is the normal contact there
-# (the midpoint between the tape circle and the flange point: the cylinder_with_flange tread
-# ends well before, its flange root starts past it).
-FLANGE_ZONE_FRACTION = 0.5
 # Creepages of the saturation secant ε at the mid-step velocity v_n = 1.5 v_{n−1/2} − 0.5
 # v_{n−3/2} (1.5: linear extrapolation by half a step; 1.0 would be the start velocity, first
 # order: 60 m/s, SHE law, 1 ms vs 0.1 ms amplitude 3.0 % apart with it, see module docstring).
@@ -398,6 +395,9 @@ class WheelRailSolver:
             rows_rot=self._fl_rot, rows_out=self._fl_rows, geo=None)
         self._pair_model = _pairing.PairModel(n=self.n, surfaces=self.surfaces,
                                               scratch=self._no_droll)
+        self._tread_model = _tread.TreadModel(
+            n=self.n, w_fixed=self.flange_w_fixed, side_sign=v.side_sign,
+            geometry=self.geometry, surfaces=self.surfaces, geo=None)
         self._second_rows_model = _rows.SecondRowsModel(
             carrier=self.carrier_body, wheel=self.wheel_body, site_ids=self.site_ids,
             tree=self._tree, scratch=self._no_droll, geo=None)
@@ -440,6 +440,7 @@ class WheelRailSolver:
         self._pairs_stage = _pairing.pairs_compiled if fast else _pairing.pairs_numpy
         self._pair_tail = _pairing.pair_tail_compiled if fast else _pairing.pair_tail_numpy
         self._second_rows_model.geo = self._flange_model.geo
+        self._tread_model.geo = self._flange_model.geo
         self._second_rows_stage = _rows.second_rows_compiled if fast else _rows.second_rows_numpy
         self._creep_stage = (_creep.creep_terms_compiled
                              if fast and self._creep_model.plan is not None
@@ -521,7 +522,7 @@ class WheelRailSolver:
         if not valid.all():
             self._derail_off_rail(d, valid)
         self.warm = cp
-        cp = self._tread_contact(cp, x_loc, RG_loc)
+        cp = _tread.tread_contact_numpy(self._tread_model, cp, x_loc, RG_loc)
         cp = self._pair_contacts(cp, x_loc, RG_loc)
         return cp, R, origin, x_loc, RG_loc
 
@@ -625,12 +626,12 @@ class WheelRailSolver:
             if not np.asarray(cp.valid).all():
                 self._derail_off_rail(d, np.asarray(cp.valid))
             self.warm = cp
-            cp = self._tread_contact(cp, x_loc, RG_loc)
+            cp = _tread.tread_contact_numpy(self._tread_model, cp, x_loc, RG_loc)
             cp = self._pair_contacts(cp, x_loc, RG_loc)
             self._packed_now = None
             return cp, R, origin, x_loc, RG_loc
         if g.any_wf:
-            self._tread_contact_packed(packed, cw, cg, x_loc, RG_loc)
+            _tread.tread_contact_packed(self._tread_model, packed, cw, cg, x_loc, RG_loc)
         cp = self._unpacked(packed, cw, cg, out is bufs[1])
         self.warm = cp  # its candidate_w (the search's) is the next warm start
         self._packed_now = (cp, packed)
@@ -673,16 +674,6 @@ class WheelRailSolver:
         g.gk.contact_at_kernel(kd.pairs, kd.WC, kd.RC, x_loc, RG_loc, w, *out)
         return out[0]
 
-    def _tread_contact_packed(self, packed, cw, cg, x_loc, RG_loc) -> None:
-        """:meth:`_tread_contact` in place on the search's packed rows (candidates untouched:
-        they stay the warm start)."""
-        g = self._geo
-        nbad = _jit.tread_select_kernel(packed, cw, cg, g.has_wf, g.side, g.bound,
-                                        g.w_sel, g.bad)
-        if nbad:
-            bad = g.bad
-            fp = self._contact_at_packed(x_loc, RG_loc, g.w_sel, g.tread)
-            packed[bad] = fp[bad]
     def _pair_contacts(self, cp: Any, x_loc: np.ndarray, RG_loc: np.ndarray,
                        packed: np.ndarray | None = None) -> Any:
         """Two-point contact (:mod:`wheelrail_mj.second_contact`): pair the search's two
@@ -772,37 +763,6 @@ class WheelRailSolver:
         fp = self._second_fp  # evaluated by _pair_contacts at this step's pose
         return self._second_rows_stage(self._second_rows_model, d, pre, pairs, idx, fp,
                                        self._droll, self._frame_R)
-
-    def _tread_contact(self, cp: Any, x_loc: np.ndarray, RG_loc: np.ndarray) -> Any:
-        """On a wheel with a fixed flange point (``flange=``, §1.4.3) the normal contact is the
-        tread's: where the search's global minimum lies in the flange zone (flange-side of
-        FLANGE_ZONE_FRACTION × the flange point's s), the best candidate on the tread side
-        replaces it (evaluated by ``contact_at``), and the flange carries its elastic force.
-
-        Without this the two contacts fight (module docstring, "Flange contact"): the elastic
-        flange needs penetration to push, which makes it the global minimum, the equality then
-        holds the flange at h1 = 0 and the tread lifts; a cylindrical wheelset pushed with 3 kN
-        chattered between the two and never reached statics (ΣY = 2 × the push)."""
-        wf = self.flange_w_fixed
-        if not np.isfinite(wf).any():
-            return cp
-        side = np.asarray(self.vehicle.side_sign)
-        bound = FLANGE_ZONE_FRACTION * wf * side  # w·side below this: flange zone (NaN: none)
-        w = np.asarray(cp.w)
-        bad = np.isfinite(wf) & (w * side < bound)
-        if not bad.any():
-            return cp
-        cw = np.asarray(cp.candidate_w)
-        cg = np.where(np.isfinite(cw) & (cw * side[:, None] >= bound[:, None]),
-                      np.asarray(cp.candidate_gap), np.inf)
-        k = np.argmin(cg, axis=1)
-        rows = np.arange(self.n)
-        bad &= np.isfinite(cg[rows, k])
-        if not bad.any():
-            return cp
-        fp = self.geometry.contact_at(self.surfaces, x_loc, RG_loc,
-                                      np.where(bad, cw[rows, k], w))
-        return _geometry_mod.replace_wheels(cp, fp, bad)
 
     @staticmethod
     def _to_world_vec(R: np.ndarray, v_loc: np.ndarray) -> np.ndarray:

@@ -6,7 +6,7 @@
   numpy and compiled versions of one signature: :mod:`.creep` (creep terms, with
   :mod:`.creep_fused`), :mod:`.response` (MuJoCo's response), :mod:`.selection` (candidate rows
   of the unilateral solve), :mod:`.forces` (forces into MuJoCo), :mod:`.flange` (the flange
-  force of §1.4.3), :mod:`.pairing` (two-point pairing), :mod:`.rows` (point rows, the second
-  contacts' rows), :mod:`.records` (the step's record), :mod:`.jump` (contact-jump
-  correction), :mod:`.events` (lift, landing, derailment).
+  force of §1.4.3), :mod:`.tread` (the tread choice), :mod:`.pairing` (two-point pairing),
+  :mod:`.rows` (point rows, the second contacts' rows), :mod:`.records` (the step's record),
+  :mod:`.jump` (contact-jump correction), :mod:`.events` (lift, landing, derailment).
 """
