@@ -91,10 +91,11 @@ def test_contact_mode_normal_forces_curve():
     61 mm) through a 20 m transition; the suspended wheelset runs out toward its flange root
     (the yaw spring resists the radial position, lateral creep pushes it out). The cant ramp
     turns the rail under the wheel: the contact mode needs the frame's rate in its reference
-    acceleration (solver._frame_rate_aref) like the equality rows; without it the soft contact
-    lagged ~0.1 mm into the rail. The run stops at 1 s (y ≈ 4.4 mm), before the wheelset reaches
-    the flange-root jump (w −17.7 → −28.6 mm at y ≈ 5.0 mm), where its equilibrium sits on the
-    jump itself and it chatters between the two minima differently in each mode."""
+    acceleration (layer.contact_mode.frame_rate_aref) like the equality rows; without it the
+    soft contact lagged ~0.1 mm into the rail. The run stops at 1 s (y ≈ 4.4 mm), before the
+    wheelset reaches the flange-root jump (w −17.7 → −28.6 mm at y ≈ 5.0 mm), where its
+    equilibrium sits on the jump itself and it chatters between the two minima differently in
+    each mode."""
     a, b = _pair(sim={"speed": 20.0, "layout": "straight L=5; transition L=20 R=1000 "
                       "cant=0.06; curve L=200 R=1000 cant=0.06"}, duration=1.0)
     assert np.abs(a["lateral_displacement"]).max() > 4e-3  # well out toward the flange

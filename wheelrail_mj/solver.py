@@ -147,6 +147,7 @@ from wheelrail_mj import _solver_sparse as _sp
 from wheelrail_mj import geometry as _geometry_mod
 from wheelrail_mj import second_contact as _sc
 from wheelrail_mj.kernels.layout import O_ANGLE, O_NCAND, O_VALID
+from wheelrail_mj.layer import contact_mode as _contact_mode
 from wheelrail_mj.layer import creep as _creep
 from wheelrail_mj.layer import events as _events
 from wheelrail_mj.layer import flange as _flange
@@ -158,6 +159,10 @@ from wheelrail_mj.layer import response as _response
 from wheelrail_mj.layer import rows as _rows
 from wheelrail_mj.layer import selection as _selection
 from wheelrail_mj.layer import tread as _tread
+from wheelrail_mj.layer.contact_mode import (  # noqa: F401 - public here
+    CONTACT_SOLIMP,
+    CONTACT_SOLREF_STEPS,
+)
 from wheelrail_mj.layer.events import LIFT_DERAIL_GAP, LiftEvent  # noqa: F401 - public here
 from wheelrail_mj.layer.frame import PackedGeometry, StepFrame
 from wheelrail_mj.layer.records import StepContact  # noqa: F401 - public here
@@ -167,7 +172,6 @@ from wheelrail_mj.layer.response import (  # noqa: F401 - public here
     velocity_map,
     velocity_map_used,
 )
-from wheelrail_mj.layer.rows import cross as _cross
 from wheelrail_mj.layer.rows import point_rows
 from wheelrail_mj.layer.selection import CANDIDATE_GAP_G  # noqa: F401 - public here
 from wheelrail_mj.layer.tread import FLANGE_ZONE_FRACTION
@@ -185,11 +189,6 @@ BAUMGARTE_BETA = 0.25
 # Forward speed below which creepages are regularised (m/s); the implicit creep then acts as a
 # stiff damper instead of dividing by a vanishing speed.
 SPEED_EPS = 0.05
-# Contact-mode (injected condim-1 contact) impedance: solimp ~ 1 makes the constraint near-hard,
-# solref time constant of two steps and critical damping (gap < 1 µm at 2e-4 s:
-# docs/architecture.md, "Coupling to MuJoCo").
-CONTACT_SOLIMP = (0.9999, 0.9999, 0.001, 0.5, 2.0)
-CONTACT_SOLREF_STEPS = 2.0
 # Bound of the unilateral solve (WheelRailSolver._active_set): solves per candidate row.
 LCP_MAX_SOLVES_PER_ROW = 3
 # An inactive candidate row whose w = J v⁺ + β g / h at the current solution exceeds this [m/s]
@@ -1703,28 +1702,10 @@ class WheelRailSolver:
 
     # ------------------------------------------------------------------ contact mode
     def _contact_geoms(self, m: mujoco.MjModel) -> tuple[int, np.ndarray]:
-        if hasattr(self, "_cgeoms"):
-            return self._cgeoms
-        world = np.flatnonzero(np.asarray(m.geom_bodyid) == 0)
-        if world.size == 0:
-            raise ValueError(
-                f"{self.vehicle.path}: normal='contact' injects MuJoCo contacts between a world "
-                "geom (the rail) and a geom of each wheel's carrier: add a geom to <worldbody> "
-                "(e.g. a rail or floor with contype=0 conaffinity=0)"
-            )
-        gbody = np.asarray(m.geom_bodyid)
-        wheel_geoms = np.empty(self.n, dtype=int)
-        for i, b in enumerate(self.carrier_body):
-            g = np.flatnonzero(gbody == b)
-            if g.size == 0:
-                g = np.flatnonzero(gbody == self.wheel_body[i])
-            if g.size == 0:
-                raise ValueError(
-                    f"{self.vehicle.path}: normal='contact' needs a geom on the carrier or wheel "
-                    f"body of wheel {self.vehicle.names[i]!r}"
-                )
-            wheel_geoms[i] = g[0]
-        self._cgeoms = (int(world[0]), wheel_geoms)
+        if not hasattr(self, "_cgeoms"):
+            v = self.vehicle
+            self._cgeoms = _contact_mode.contact_geoms(m, v.path, v.names, self.carrier_body,
+                                                       self.wheel_body)
         return self._cgeoms
 
     def _inner_contact_mode(self, m: mujoco.MjModel, d: mujoco.MjData) -> StepContact:
@@ -1750,52 +1731,9 @@ class WheelRailSolver:
         (Ff, FNf, wf), ft2, _maps, (_lam, F_joint, active, _lam2, act2) = self._joint_solve(
             m, d, pre, sec, h)
         self.engaged = active
-        first = d.ncon
-        pos = pre.Qw
-        nrm = pre.nw
-        t1s = pre.Tw[:, 0]
-        dist = gap * cosa
-        wheel_of = np.arange(self.n)
-        if inj2.any():
-            pos = np.concatenate([pos, sec["Q"][inj2]])
-            nrm = np.concatenate([nrm, sec["normal"][inj2]])
-            # any tangent: condim 1 has no friction rows
-            n2 = sec["normal"][inj2]
-            t2 = np.stack([np.ones(n2.shape[0]), np.zeros(n2.shape[0]),
-                           np.zeros(n2.shape[0])], axis=1)
-            t2 = t2 - np.sum(t2 * n2, axis=1)[:, None] * n2
-            t2 /= np.linalg.norm(t2, axis=1)[:, None]
-            t1s = np.concatenate([t1s, t2])
-            dist = np.concatenate([dist, sec["gap"][inj2]])
-            wheel_of = np.concatenate([wheel_of, sec["wheel"][inj2]])
-        for i in range(pos.shape[0]):  # mj_addContact takes one contact per call
-            con = mujoco.MjContact()
-            gw = int(g_wheel[wheel_of[i]])
-            con.geom = [g_world, gw]
-            con.geom1, con.geom2 = g_world, gw
-            con.flex = [-1, -1]
-            con.elem = [-1, -1]
-            con.vert = [-1, -1]
-            con.pos = pos[i]
-            t1 = t1s[i]
-            t2 = _cross(nrm[i], t1)
-            con.frame = np.concatenate([nrm[i], t1, t2])
-            con.dist = float(dist[i])  # normal distance
-            con.dim = 1
-            con.includemargin = 0.0
-            con.mu = 0.0
-            con.friction = np.zeros(5)
-            con.solref = [CONTACT_SOLREF_STEPS * h, 1.0]
-            con.solreffriction = [0.0, 0.0]
-            con.solimp = list(CONTACT_SOLIMP)
-            con.exclude = 0
-            if mujoco.mj_addContact(m, d, con):
-                raise RuntimeError("MuJoCo's contact buffer is full (raise <size nconmax>)")
-        mujoco.mj_makeConstraint(m, d)
-        mujoco.mj_island(m, d)
-        mujoco.mj_projectConstraint(m, d)
-        mujoco.mj_referenceConstraint(m, d)
-        self._frame_rate_aref(d, pre, first, sec, inj2)
+        first = _contact_mode.inject_contacts(m, d, pre, sec, inj2, gap * cosa, g_world,
+                                              g_wheel, h)
+        _contact_mode.frame_rate_aref(d, pre, first, sec, inj2, self._straight)
         # Where MuJoCo's own pre-creep solve has the same contacts carrying as the joint solve,
         # its rows in H predict its own final solve exactly: the creep comes from that (a
         # contact jump then resolves as MuJoCo resolves it; the joint solve's hard rows differ
@@ -1820,36 +1758,9 @@ class WheelRailSolver:
         # the normal force is MuJoCo's solution with the creep forces present: read after step2
         return self._record(pre, N_now, F, Ff, FNf, wf, np.zeros(self.n, dtype=bool), gap)
 
-    def _frame_rate_aref(self, d: mujoco.MjData, pre: StepFrame, first: int,
-                         sec: dict | None = None, inj2: np.ndarray | None = None) -> None:
-        """Add the local track frame's motion to the injected contacts' reference acceleration.
-
-        MuJoCo's rate of an injected contact is ``J_n v`` (the wheel's motion against a fixed
-        world geom); on a cant ramp the rail itself turns under the wheel (the ``Jn_rate`` term
-        of :meth:`_frame_rate_rows`, which the equality rows carry). Left out, the soft contact
-        tracks the rail with the lag of its damping term ``B``: measured ~0.1 mm penetration at
-        20 m/s on a 0.06/20 m ramp. ``aref = −B (J_n v + r) − K·imp·pos`` with ``r = (Jn_rate −
-        J_n) v`` restores it (the force keeps MuJoCo's row, along the rail normal)."""
-        if self._straight or pre.Jn_rate is pre.Jn:
-            return
-        extra = (pre.Jn_rate - pre.Jn) @ pre.qvel
-        if sec is not None and inj2.any() and sec["J_rate"] is not sec["J"]:
-            extra = np.concatenate([extra, ((sec["J_rate"] - sec["J"])[inj2]) @ pre.qvel])
-        if not np.any(extra):
-            return
-        for k in range(extra.size):
-            adr = d.contact[first + k].efc_address
-            if adr >= 0:
-                d.efc_aref[adr] -= d.efc_KBIP[adr, 1] * extra[k]
-
     @staticmethod
     def _contact_normal_forces(d: mujoco.MjData, first: int) -> np.ndarray:
-        n = d.ncon - first
-        out = np.zeros(n)
-        for k in range(n):
-            adr = d.contact[first + k].efc_address
-            out[k] = d.efc_force[adr] if adr >= 0 else 0.0
-        return out
+        return _contact_mode.contact_normal_forces(d, first)
 
 
 def armature_free_tolerance(m: mujoco.MjModel) -> float:
