@@ -37,9 +37,7 @@ from .kernels.layout import (
     O_T,
     O_TANA,
 )
-
-# creep_theta's stiff-mode guard θ = max(θ_min, 1 − THETA_GUARD / x) (solver.creep_theta)
-THETA_GUARD = 2.0
+from .layer.solve import CREEP_THETA_GUARD as THETA_GUARD  # θ's stiff-mode guard (creep_theta)
 
 
 @_jit

@@ -158,6 +158,7 @@ from wheelrail_mj.layer import records as _records
 from wheelrail_mj.layer import response as _response
 from wheelrail_mj.layer import rows as _rows
 from wheelrail_mj.layer import selection as _selection
+from wheelrail_mj.layer import solve as _solve
 from wheelrail_mj.layer import tread as _tread
 from wheelrail_mj.layer.contact_mode import (  # noqa: F401 - public here
     CONTACT_SOLIMP,
@@ -174,6 +175,11 @@ from wheelrail_mj.layer.response import (  # noqa: F401 - public here
 )
 from wheelrail_mj.layer.rows import point_rows
 from wheelrail_mj.layer.selection import CANDIDATE_GAP_G  # noqa: F401 - public here
+from wheelrail_mj.layer.solve import (  # noqa: F401 - public here
+    creep_stiffness,
+    creep_theta,
+    creep_theta_of,
+)
 from wheelrail_mj.layer.tread import FLANGE_ZONE_FRACTION
 
 # Velocity-level stabilisation gain β of h1 (1.4): the step's normal rows hold
@@ -1212,60 +1218,9 @@ class WheelRailSolver:
         if self._fast:
             return self._solve_system_fast(pre, a0, H, P, h, engaged, qvel, fixed_normal,
                                            extra)
-        n = self.n
-        nv = qvel.shape[0]
-        Jn, Jc = pre.Jn, pre.Jc
-        cont = engaged if fixed_normal is None else np.zeros(n, dtype=bool)
-        idx_n = np.flatnonzero(cont)
-        Jx = np.zeros((0, nv)) if extra is None else extra[0]
-        Jxr = np.zeros((0, nv)) if extra is None else extra[1]
-        gx = np.zeros(0) if extra is None else extra[2]
-        Jall = np.concatenate([Jn[idx_n], Jx, Jc.reshape(3 * n, nv)], axis=0)  # (k, nv) forces
-        Jrow = np.concatenate([pre.Jn_rate[idx_n], Jxr, Jc.reshape(3 * n, nv)], axis=0)
-        Y = np.linalg.solve(H, Jall.T)  # H⁻¹ Jᵀ (nv, k)
-        if P is not None:
-            Y = P @ Y
-            vfree = qvel + h * (P @ a0)
-        else:
-            vfree = qvel + h * a0
-        G = h * Y
-        k = Jall.shape[0]
-        kn = idx_n.size + gx.size
-        # creep gain E_i = ε_i C_i / V_i, zero for wheels off their rail or creep disabled
-        in_contact = engaged if fixed_normal is None else fixed_normal > 0
-        gain = np.where(in_contact & self.options.creep, pre.eps / pre.speed, 0.0)
-        E = pre.C * gain[:, None, None]  # (n,3,3)
-        Ebd = np.zeros((3 * n, 3 * n))
-        for_i = np.arange(n)
-        rows = (3 * for_i[:, None, None] + np.arange(3)[None, :, None])
-        cols = (3 * for_i[:, None, None] + np.arange(3)[None, None, :])
-        Ebd[rows, cols] = E
-        A = np.zeros((k, k))
-        b = np.zeros(k)
-        JG = Jrow @ G  # (k, k)
-        Jv = Jrow @ vfree
-        if kn:
-            A[:kn] = JG[:kn]
-            # h1 is vertical; the rows are normal-distance rates: the normal gap is h1 cos α
-            gap = np.concatenate([(np.asarray(pre.cp.gap) * pre.cos_a)[idx_n], gx])
-            b[:kn] = -self.options.beta * gap / h - Jv[:kn]
-        if self.options.implicit_creep:
-            # θ-method on the creep rows (module docstring): F = −E J_t (θ v⁺ + (1 − θ) v)
-            x = creep_stiffness(Ebd @ JG[kn:, kn:])
-            self._creep_stiffness[:] = x
-            theta = creep_theta_of(x, self._theta_min)
-            A[kn:] = Ebd @ (theta[:, None] * JG[kn:])
-            A[kn:, kn:] += np.eye(3 * n)
-            Jq = Jc.reshape(3 * n, nv) @ qvel
-            b[kn:] = -Ebd @ (theta * Jv[kn:] + (1.0 - theta) * Jq)
-        else:
-            A[kn:, kn:] = np.eye(3 * n)
-            b[kn:] = -Ebd @ (Jc.reshape(3 * n, nv) @ qvel)
-        sol = np.linalg.solve(A, b)
-        lam = np.zeros(n)
-        lam[idx_n] = sol[: idx_n.size]
-        F = sol[kn:].reshape(n, 3)
-        return lam, F, sol[idx_n.size: kn]
+        return _solve.solve_system_numpy(self.n, self.options, self._theta_min,
+                                         self._creep_stiffness, pre, a0, H, P, h, engaged,
+                                         qvel, fixed_normal, extra)
 
     def _solve_indices(self, engaged: np.ndarray) -> tuple:
         """The sparse solve's index arrays of an engaged pattern (its normal rows, the rows'
@@ -1783,39 +1738,6 @@ def armature_free_tolerance(m: mujoco.MjModel) -> float:
     if not (mi > 0 and free > 0) or free >= mi:
         return tol
     return tol * free / mi
-
-
-def creep_theta(EJG: np.ndarray, theta_min: float) -> np.ndarray:
-    """Weight θ of the end-of-step velocity in the creep rows, per wheel (module docstring).
-
-    Parameters
-    ----------
-    EJG : (3n, 3n)      ``E J_t G_t``: the creep forces' change of the creep velocities over one
-                        step per unit force, times the gains E = ε C / V (dimensionless)
-    theta_min : float   1/2 (trapezoidal, second order) or 1 (backward Euler)
-
-    Returns
-    -------
-    (3n,)               θ_w = max(θ_min, 1 − g/x_w) on the three rows of wheel w (g =
-                        :data:`CREEP_THETA_GUARD`), with x_w the Gershgorin bound (largest
-                        absolute row sum over the wheel's rows) of the step's stiffest creep mode
-                        h/τ: the amplification (1 − (1 − θ) x)/(1 + θ x) of a creep mode then
-                        stays in (−1/3, 1) for every x (at most a ringing damped 3× per step).
-    """
-    return creep_theta_of(creep_stiffness(EJG), theta_min)
-
-
-def creep_stiffness(EJG: np.ndarray) -> np.ndarray:
-    """x_w (n,): the Gershgorin bound (largest absolute row sum over wheel w's three rows) of
-    ``E J_t G_t`` (3n, 3n), the step's stiffest creep mode h/τ of each wheel."""
-    return np.abs(EJG).sum(axis=1).reshape(-1, 3).max(axis=1)
-
-
-def creep_theta_of(x: np.ndarray, theta_min: float) -> np.ndarray:
-    """θ (3n,) of :func:`creep_theta` from the wheels' stiffness bounds x (n,)."""
-    th = np.maximum(theta_min, 1.0 - CREEP_THETA_GUARD / np.maximum(x, 1e-300))
-    return np.repeat(np.minimum(th, 1.0), 3)
-
 
 
 _NO_GAP = np.zeros(0)  # no extra rows (solve_inputs_kernel)

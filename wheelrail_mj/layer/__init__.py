@@ -9,5 +9,6 @@
   force of §1.4.3), :mod:`.tread` (the tread choice), :mod:`.pairing` (two-point pairing),
   :mod:`.rows` (point rows, the second contacts' rows), :mod:`.records` (the step's record),
   :mod:`.jump` (contact-jump correction), :mod:`.events` (lift, landing, derailment),
-  :mod:`.contact_mode` (the contact normal mode's injection into MuJoCo).
+  :mod:`.contact_mode` (the contact normal mode's injection into MuJoCo), :mod:`.solve` (the
+  unilateral solve's linear system, readable version).
 """
