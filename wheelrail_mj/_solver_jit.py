@@ -5,19 +5,19 @@ constrained Hessian and the (4n × 4n) system with ~150 small numpy calls per st
 of interpreter and dispatch overhead for arrays of a dozen wheels. These kernels do the same
 arithmetic in three compiled calls:
 
-- :func:`point_rows_kernel`: rows ``dᵀ J_Q`` (1.14–1.15, 1.27–1.29) straight from MuJoCo's
-  ``cdof`` along each body's dof chain (what ``mj_jac`` does), instead of one ``mj_jacBodyCom``
-  call per body plus einsums;
+- ``layer.rows.point_rows_kernel``: rows ``dᵀ J_Q`` (1.14–1.15, 1.27–1.29) straight from
+  MuJoCo's ``cdof`` along each body's dof chain (what ``mj_jac`` does), instead of one
+  ``mj_jacBodyCom`` call per body plus einsums;
 - :func:`solve_system_kernel`: ``H = M + J_cᵀ diag(efc_D) J_c`` over MuJoCo's active rows
   (from its sparse ``efc_J``), ``G = h K⁻¹ M H⁻¹ [J_nᵀ J_tᵀ]``, the (k × k) system for λ and the
   implicit creep forces, and its solution: the equations of ``WheelRailSolver._solve_system``;
 - the per-step glue on the contact kernels' packed rows:
-  :func:`local_coords_kernel` (G and RG in {IC}), :func:`tread_select_kernel` (the tread
-  contact of a wheel with a fixed flange point), :func:`prepare_rows_kernel` (world contact
-  frames, the 6n rows, their products with qvel along the dof chains, the mechanics inputs),
-  :func:`creep_outputs_kernel`, :func:`flange_kernel` (§1.4.3 flange force and its
-  ``xfrc_applied``) and :func:`apply_contact_kernel` (the solution's forces as ``xfrc_applied``),
-  each replacing ~10 small numpy calls of 1–3 µs each.
+  :func:`local_coords_kernel` (G and RG in {IC}), :func:`prepare_rows_kernel` (world contact
+  frames, the 6n rows, their products with qvel along the dof chains, the mechanics inputs)
+  and :func:`solve_inputs_kernel`, each replacing ~10 small numpy calls of 1–3 µs each. The
+  stages' own kernels (tread choice, flange, pairing, records, second rows, forces, events,
+  creep outputs)
+  live next to their numpy twins in :mod:`wheelrail_mj.layer`.
 
 numba is optional: without it :data:`AVAILABLE` is False and the solver runs its numpy path.
 Compilation is cached on disk (``cache=True``): only the very first run on an install compiles.
@@ -31,17 +31,13 @@ from .jit import AVAILABLE  # noqa: F401 - re-exported: solver checks _jit.AVAIL
 from .jit import jit as _jit
 from .kernels.layout import (
     O_CURV,
-    O_GAP,
     O_P,
     O_Q,
     O_R,
     O_T,
     O_TANA,
-    O_W,
 )
-
-# creep_theta's stiff-mode guard θ = max(θ_min, 1 − THETA_GUARD / x) (solver.creep_theta)
-THETA_GUARD = 2.0
+from .layer.solve import CREEP_THETA_GUARD as THETA_GUARD  # θ's stiff-mode guard (creep_theta)
 
 
 @_jit
@@ -115,54 +111,6 @@ def layer_solve(JG, ri, kg, kn, E, theta_min, stiffness_out, b_normal, Jv, impli
             rhs[a_] = -acc
         A[a_, a_] += 1.0
     return np.linalg.solve(A, rhs)
-
-
-@_jit
-def point_rows_kernel(cdof, subtree_com, body_rootid, body_dofadr, body_dofnum, body_parentid,
-                      dof_parentid, body, point, dirs, rotational, out, clear=True):
-    """Rows ``dᵀ Jp(point)`` (translational) or ``dᵀ Jr`` (rotational) of points on bodies.
-
-    Parameters
-    ----------
-    cdof : (nv, 6)        MuJoCo's ``cdof`` (rotation, translation) about the subtree centres
-    subtree_com : (nbody, 3) [m]
-    body_rootid, body_dofadr, body_dofnum, body_parentid : (nbody,) int
-    dof_parentid : (nv,) int
-    body : (m,) int       body of each row
-    point : (m, 3) [m]    world point of each row (ignored for rotational rows)
-    dirs : (m, 3)         direction d of each row, world
-    rotational : (m,) bool
-    out : (m, nv)         written: the rows (zero outside each body's dof chain)
-    clear : bool          zero each row first; False only for a buffer that is zero off the
-                          chains and keeps the same body per row (the solver's row buffers:
-                          then O(chain) per row instead of O(nv), linear in a train)
-    """
-    m = body.shape[0]
-    for r in range(m):
-        if clear:
-            for j in range(out.shape[1]):
-                out[r, j] = 0.0
-        b = body[r]
-        while b > 0 and body_dofnum[b] == 0:  # a welded body moves with its parent's dofs
-            b = body_parentid[b]
-        if b <= 0:
-            continue
-        root = body_rootid[b]
-        ox = point[r, 0] - subtree_com[root, 0]
-        oy = point[r, 1] - subtree_com[root, 1]
-        oz = point[r, 2] - subtree_com[root, 2]
-        dx, dy, dz = dirs[r, 0], dirs[r, 1], dirs[r, 2]
-        j = body_dofadr[b] + body_dofnum[b] - 1
-        while j >= 0:
-            wx, wy, wz = cdof[j, 0], cdof[j, 1], cdof[j, 2]
-            if rotational[r]:
-                out[r, j] = dx * wx + dy * wy + dz * wz
-            else:
-                vx = cdof[j, 3] + wy * oz - wz * oy
-                vy = cdof[j, 4] + wz * ox - wx * oz
-                vz = cdof[j, 5] + wx * oy - wy * ox
-                out[r, j] = dx * vx + dy * vy + dz * vz
-            j = dof_parentid[j]
 
 
 @_jit
@@ -267,34 +215,6 @@ def local_coords_kernel(site_xpos, site_xmat, site_ids, R, origin, x_site, x_loc
 
 
 @_jit
-def tread_select_kernel(packed, cand_w, cand_g, has_wf, side, bound, w_sel, bad):
-    """Wheels whose contact lies in the flange zone (``w·side < bound``) with a candidate on
-    the tread side (``cand_w·side ≥ bound``, least gap): writes w_sel (n,) (that candidate, else
-    the contact's w) and bad (n,) bool; returns how many (WheelRailSolver._tread_contact)."""
-    n = packed.shape[0]
-    count = 0
-    for i in range(n):
-        w = packed[i, O_W]
-        w_sel[i] = w
-        bad[i] = False
-        if not has_wf[i] or not (w * side[i] < bound[i]):
-            continue
-        best = np.inf
-        kbest = -1
-        for k in range(cand_w.shape[1]):
-            c = cand_w[i, k]
-            g = cand_g[i, k] if np.isfinite(c) and c * side[i] >= bound[i] else np.inf
-            if kbest < 0 or g < best:  # np.argmin: the first of equal minima
-                best = g
-                kbest = k
-        if np.isfinite(best):
-            w_sel[i] = cand_w[i, kbest]
-            bad[i] = True
-            count += 1
-    return count
-
-
-@_jit
 def world_rows_kernel(packed, R, origin, x_site, frame_R, Qw, Pw, Tw, Rw, cos_a, pt, dr):
     """The contact in world coordinates and the points/directions of the 6n solver rows.
 
@@ -333,98 +253,6 @@ def world_rows_kernel(packed, R, origin, x_site, frame_R, Qw, Pw, Tw, Rw, cos_a,
             pt[5 * n + i, c] = x_site[i, c]
             dr[4 * n + i, c] = Rw[i, 0, c]
             dr[5 * n + i, c] = frame_R[i, 0, c]
-
-
-@_jit
-def _point_velocity(cvel, subtree_com, body_rootid, body, point):
-    """World velocity of the point ``point`` (3,) fixed to ``body``, from MuJoCo's ``cvel``
-    (rotation, translation at the subtree com of the body's root)."""
-    rt = body_rootid[body]
-    ox = point[0] - subtree_com[rt, 0]
-    oy = point[1] - subtree_com[rt, 1]
-    oz = point[2] - subtree_com[rt, 2]
-    return (cvel[body, 3] + cvel[body, 1] * oz - cvel[body, 2] * oy,
-            cvel[body, 4] + cvel[body, 2] * ox - cvel[body, 0] * oz,
-            cvel[body, 5] + cvel[body, 0] * oy - cvel[body, 1] * ox)
-
-
-@_jit
-def flange_kernel(fp, R, origin, has, wf, xipos, cvel, subtree_com, body_rootid, wheel, carrier,
-                  k_rail, c_rail, mu, v_reg, xfrc, F, FN, wf_out, Qf):
-    """Flange force of §1.4.3 (mechanics.flange.flange_force) at the fixed flange points, and
-    its ``xfrc_applied`` on the wheel bodies, from the packed contact ``fp`` at the flange
-    circles (local {IC}).
-
-    Velocities of the wheel's material point and the carrier's frozen point at Qf from MuJoCo's
-    ``cvel`` (the spatial velocity at the root's subtree centre, = J qvel). Writes F (n, 3) [N]
-    world, FN (n,) [N], wf_out (n,) (wf where pressing, else NaN), Qf (n, 3) [m]; adds to xfrc.
-    Returns False (nothing applied) where an input is not finite: the caller then runs the numpy
-    path, which raises flange_force's message.
-    """
-    n = fp.shape[0]
-    for i in range(n):
-        nf0 = 0.0
-        nf1 = 0.0
-        nf2 = 0.0
-        for j in range(3):
-            nf0 += fp[i, O_R + 6 + j] * R[i, j, 0]
-            nf1 += fp[i, O_R + 6 + j] * R[i, j, 1]
-            nf2 += fp[i, O_R + 6 + j] * R[i, j, 2]
-        for c in range(3):
-            q = origin[i, c]
-            for j in range(3):
-                q += fp[i, O_Q + j] * R[i, j, c]
-            Qf[i, c] = q
-        ta = fp[i, O_TANA]
-        cosa = 1.0 / np.sqrt(1.0 + ta * ta)
-        pen = -fp[i, O_GAP] * cosa if has[i] else 0.0
-        # material point of the wheel (m) and frozen point of the carrier (f) at Qf
-        vm0, vm1, vm2 = _point_velocity(cvel, subtree_com, body_rootid, wheel[i], Qf[i])
-        vf0, vf1, vf2 = _point_velocity(cvel, subtree_com, body_rootid, carrier[i], Qf[i])
-        rate = -(vf0 * nf0 + vf1 * nf1 + vf2 * nf2)
-        if not (np.isfinite(pen) and np.isfinite(rate) and np.isfinite(nf0)
-                and np.isfinite(nf1) and np.isfinite(nf2) and np.isfinite(vm0)
-                and np.isfinite(vm1) and np.isfinite(vm2) and np.isfinite(mu[i])):
-            return False
-        d = pen if pen > 0.0 else 0.0
-        fn = 0.0
-        if d > 0.0:
-            fn = k_rail * d + c_rail * rate
-            if fn < 0.0:
-                fn = 0.0
-        vn = vm0 * nf0 + vm1 * nf1 + vm2 * nf2
-        t0 = vm0 - vn * nf0
-        t1 = vm1 - vn * nf1
-        t2 = vm2 - vn * nf2
-        scale = -mu[i] * fn / np.sqrt(t0 * t0 + t1 * t1 + t2 * t2 + v_reg * v_reg)
-        on = has[i] and pen > 0.0
-        if on:
-            F[i, 0] = fn * nf0 + scale * t0
-            F[i, 1] = fn * nf1 + scale * t1
-            F[i, 2] = fn * nf2 + scale * t2
-            FN[i] = fn
-            wf_out[i] = wf[i]
-        else:
-            F[i, 0] = 0.0
-            F[i, 1] = 0.0
-            F[i, 2] = 0.0
-            FN[i] = 0.0
-            wf_out[i] = np.nan
-    for i in range(n):
-        if np.isnan(wf_out[i]):  # not pressing: no force (on = has & pen > 0)
-            continue
-        b = wheel[i]
-        rx = Qf[i, 0] - xipos[b, 0]
-        ry = Qf[i, 1] - xipos[b, 1]
-        rz = Qf[i, 2] - xipos[b, 2]
-        fx, fy, fz = F[i, 0], F[i, 1], F[i, 2]
-        xfrc[b, 0] += fx
-        xfrc[b, 1] += fy
-        xfrc[b, 2] += fz
-        xfrc[b, 3] += ry * fz - rz * fy
-        xfrc[b, 4] += rz * fx - rx * fz
-        xfrc[b, 5] += rx * fy - ry * fx
-    return True
 
 
 def row_chains(row_body, body_dofadr, body_dofnum, body_parentid, dof_parentid):
@@ -506,33 +334,6 @@ def prepare_rows_kernel(packed, R, origin, x_site, frame_R, cdof, subtree_com, b
 
 
 @_jit
-def pair_possible_kernel(cw, cg, eligible, ang, lo, inv, window, min_sep, min_angle):
-    """:meth:`WheelRailSolver._pair_possible` in one pass: may any eligible wheel's two
-    least-gap candidates form a pair (both gaps ≤ ``window`` [m], ≥ ``min_sep`` [m] apart,
-    profile slope angles from the table ``ang`` (n, nt) [rad] differing by ≥ ``min_angle``)?
-
-    cw, cg : (n, K) candidate w [m] and gaps [m], sorted by gap; eligible : (n,) bool;
-    lo, inv : (n,) the table's first w [m] and 1 / its step [1/m]."""
-    n = cw.shape[0]
-    if cw.shape[1] < 2:
-        return False
-    top = ang.shape[1] - 1
-    for i in range(n):
-        if not (eligible[i] and cg[i, 1] <= window and cg[i, 0] <= window):
-            continue
-        w0 = cw[i, 0]
-        w1 = cw[i, 1]
-        if not abs(w1 - w0) >= min_sep:
-            continue
-        # int() truncates toward zero like numpy's astype(intp)
-        i0 = min(max(int((w0 - lo[i]) * inv[i]), 0), top)
-        i1 = min(max(int((w1 - lo[i]) * inv[i]), 0), top)
-        if abs(ang[i, i1] - ang[i, i0]) >= min_angle:
-            return True
-    return False
-
-
-@_jit
 def solve_inputs_kernel(in_contact, creep, eps, speed, C, gap, cos_a, idx_n, gap_extra, beta,
                         h, E, b_normal):
     """The layer system's creep gains ``E_i = ε_i C_i / V_i`` (zero off contact or without
@@ -550,193 +351,3 @@ def solve_inputs_kernel(in_contact, creep, eps, speed, C, gap, cos_a, idx_n, gap
         b_normal[r] = -beta * (gap[i] * cos_a[i]) / h
     for r in range(gap_extra.shape[0]):
         b_normal[k + r] = -beta * gap_extra[r] / h
-
-
-@_jit
-def pair_contacts_kernel(cw, cg, w, eligible, has_prev, prev_main, prev_second, window,
-                         min_sep, main_w, second_w, swapped):
-    """:func:`wheelrail_mj.second_contact.pair_contacts` written out per wheel (same rules:
-    the main contact nearest last step's main w, the second nearest last step's second w or
-    the least-gap other candidate; a pair needs both gaps ≤ ``window`` and ≥ ``min_sep``
-    apart). Outputs main_w, second_w (NaN: unpaired), swapped (n,)."""
-    n, K = cw.shape
-    for i in range(n):
-        im = 0
-        is_ = 1
-        if K < 2:
-            main_w[i] = w[i]
-            second_w[i] = np.nan
-            swapped[i] = False
-            continue
-        if has_prev:
-            track = eligible[i] and np.isfinite(prev_main[i])
-            if track:
-                best = np.inf
-                im = 0
-                for c in range(K):
-                    dv = abs(cw[i, c] - prev_main[i]) if np.isfinite(cw[i, c]) else np.inf
-                    if dv < best:
-                        best = dv
-                        im = c
-            else:
-                im = 0
-            if track and np.isfinite(prev_second[i]):
-                best = np.inf
-                is_ = 0
-                for c in range(K):
-                    if c == im or not np.isfinite(cw[i, c]):
-                        continue
-                    dv = abs(cw[i, c] - prev_second[i])
-                    if dv < best:
-                        best = dv
-                        is_ = c
-            else:
-                is_ = 1 if im == 0 else 0
-        wm = cw[i, im]
-        ws = cw[i, is_]
-        gm = cg[i, im]
-        gs = cg[i, is_]
-        pair = (eligible[i] and np.isfinite(ws) and np.isfinite(gs) and np.isfinite(gm)
-                and max(gm, gs) <= window and abs(ws - wm) >= min_sep)
-        main_w[i] = wm if pair else w[i]
-        second_w[i] = ws if pair else np.nan
-        swapped[i] = pair and im != 0
-
-
-@_jit
-def second_rows_kernel(fp, idx, R, origin, carrier, wheel, x_site, frame_R, cdof, subtree_com,
-                       body_rootid, body_dofadr, body_dofnum, body_parentid, dof_parentid, qvel,
-                       droll, use_droll, Q, normal, gap, J, J_rate, v_mat):
-    """:meth:`WheelRailSolver._second_rows` on the packed rows ``fp`` (n, N_OUT) of the second
-    contacts (contact_at at their w): for the m paired wheels ``idx`` the world point Q (m, 3),
-    normal (m, 3), normal gap h1 cos α (m,), the normal rows J (m, nv) (1.14–1.15), J_rate (m,
-    nv) with the track frame's roll rate (``droll`` (n,) dφ/ds, where ``use_droll``) and the
-    wheel's material point velocity v_mat (m, 3) at Q. Returns whether J_rate differs from J
-    (else J_rate is left unwritten)."""
-    m = idx.shape[0]
-    nv = qvel.shape[0]
-    body = np.empty(5 * m, dtype=np.int64)
-    pts = np.empty((5 * m, 3))
-    dirs = np.zeros((5 * m, 3))
-    rot = np.zeros(5 * m, dtype=np.bool_)
-    coef = np.zeros(m)
-    any_rate = False
-    for k in range(m):
-        i = idx[k]
-        for c in range(3):
-            q = origin[i, c]
-            nn = 0.0
-            for j in range(3):
-                q += fp[i, O_Q + j] * R[i, j, c]
-                nn += fp[i, O_R + 6 + j] * R[i, j, c]
-            Q[k, c] = q
-            normal[k, c] = nn
-        ta = fp[i, O_TANA]
-        ca = 1.0 / np.sqrt(1.0 + ta * ta)
-        gap[k] = fp[i, O_GAP] * ca
-        body[k] = carrier[i]
-        body[4 * m + k] = carrier[i]
-        for c in range(3):
-            pts[k, c] = Q[k, c]
-            dirs[k, c] = normal[k, c]
-            pts[4 * m + k, c] = x_site[i, c]
-            dirs[4 * m + k, c] = frame_R[i, 0, c]
-        for a in range(3):
-            r = m + 3 * k + a
-            body[r] = wheel[i]
-            for c in range(3):
-                pts[r, c] = Q[k, c]
-            dirs[r, a] = 1.0
-        if use_droll and droll[i] != 0.0:
-            any_rate = True
-            coef[k] = -droll[i] * (fp[i, O_Q + 1] + ta * fp[i, O_Q + 2]) * ca
-    rows = np.zeros((5 * m, nv))
-    point_rows_kernel(cdof, subtree_com, body_rootid, body_dofadr, body_dofnum, body_parentid,
-                      dof_parentid, body, pts, dirs, rot, rows, False)
-    for k in range(m):
-        for j in range(nv):
-            J[k, j] = rows[k, j]
-        if any_rate:
-            for j in range(nv):
-                J_rate[k, j] = rows[k, j] + coef[k] * rows[4 * m + k, j]
-        for a in range(3):
-            acc = 0.0
-            for j in range(nv):
-                acc += rows[m + 3 * k + a, j] * qvel[j]
-            v_mat[k, a] = acc
-    return any_rate
-
-
-@_jit
-def pair_tail_kernel(main_w, second_w, swapped, do_angles, angle_m, angle_2, w_least,
-                     has_prev, prev_main, prev_second, min_angle, out_main, out_second,
-                     out_swapped, switched):
-    """:func:`wheelrail_mj.second_contact.keep_distinct_angles` (where ``do_angles``: unpair
-    the wheels whose two contact angles differ by less than ``min_angle``, they keep
-    ``w_least``) then :func:`~wheelrail_mj.second_contact.role_switched` against last step's
-    pairs (``has_prev``; ``prev_main``, ``prev_second`` (n,)), written out per wheel (same
-    rules). Outputs (n,): the pairs' main_w, second_w (NaN: unpaired), swapped, and switched.
-
-    Returns
-    -------
-    flags : int   bit 0: a wheel has a second contact, bit 1: one switched, bit 2: one swapped
-    """
-    n = main_w.shape[0]
-    flags = 0
-    for i in range(n):
-        has = np.isfinite(second_w[i])
-        keep = has
-        if do_angles:
-            keep = has and abs(angle_2[i] - angle_m[i]) >= min_angle
-            out_main[i] = main_w[i] if keep else w_least[i]
-            out_second[i] = second_w[i] if keep else np.nan
-            out_swapped[i] = swapped[i] and keep
-        else:
-            out_main[i] = main_w[i]
-            out_second[i] = second_w[i]
-            out_swapped[i] = swapped[i]
-        sw = False
-        if has_prev and np.isfinite(prev_second[i]):
-            sw = abs(out_main[i] - prev_second[i]) < abs(out_main[i] - prev_main[i])
-        switched[i] = sw
-        if keep:
-            flags |= 1
-        if sw:
-            flags |= 2
-        if out_swapped[i]:
-            flags |= 4
-    return flags
-
-
-@_jit
-def second_records_kernel(idx, lam2, normal, ft, has_ft, Q, w2, Ff, FNf, wf, second_point,
-                          Ff_out, FNf_out, wf_out, second_prev, write_prev):
-    """The second contacts in the flange records (``solver._second_records``, same sums):
-    ``Ff_out = Ff`` plus λ₂ n₂ (+ the friction ``ft`` where ``has_ft``) on the paired wheels
-    ``idx`` (m,), ``FNf_out = FNf + λ₂``, ``wf_out`` the second point's w where λ₂ > 0;
-    ``second_point`` (n, 3) its Q where λ₂ > 0 (NaN elsewhere); ``second_prev`` (n,) max(λ₂, 0)
-    (zero elsewhere) where ``write_prev``."""
-    n = Ff.shape[0]
-    for i in range(n):
-        FNf_out[i] = FNf[i]
-        wf_out[i] = wf[i]
-        for a in range(3):
-            Ff_out[i, a] = Ff[i, a]
-            second_point[i, a] = np.nan
-        if write_prev:
-            second_prev[i] = 0.0
-    for r in range(idx.shape[0]):
-        i = idx[r]
-        lam = lam2[r]
-        for a in range(3):
-            f = lam * normal[r, a]
-            if has_ft:
-                f += ft[r, a]
-            Ff_out[i, a] += f
-        FNf_out[i] += lam
-        if lam > 0:
-            wf_out[i] = w2[r]
-            for a in range(3):
-                second_point[i, a] = Q[r, a]
-        if write_prev:
-            second_prev[i] = 0.0 if lam < 0.0 else lam  # np.maximum(λ, 0), NaN kept

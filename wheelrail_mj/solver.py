@@ -148,21 +148,40 @@ from wheelrail_mj import gap_projection as _gp
 from wheelrail_mj import geometry as _geometry_mod
 from wheelrail_mj import second_contact as _sc
 from wheelrail_mj.kernels.layout import O_ANGLE, O_NCAND, O_VALID
+from wheelrail_mj.layer import contact_mode as _contact_mode
 from wheelrail_mj.layer import creep as _creep
 from wheelrail_mj.layer import events as _events
+from wheelrail_mj.layer import flange as _flange
 from wheelrail_mj.layer import forces as _forces
 from wheelrail_mj.layer import jump as _jump
+from wheelrail_mj.layer import pairing as _pairing
+from wheelrail_mj.layer import records as _records
 from wheelrail_mj.layer import response as _response
+from wheelrail_mj.layer import rows as _rows
 from wheelrail_mj.layer import selection as _selection
+from wheelrail_mj.layer import solve as _solve
+from wheelrail_mj.layer import tread as _tread
+from wheelrail_mj.layer.contact_mode import (  # noqa: F401 - public here
+    CONTACT_SOLIMP,
+    CONTACT_SOLREF_STEPS,
+)
 from wheelrail_mj.layer.events import LIFT_DERAIL_GAP, LiftEvent  # noqa: F401 - public here
 from wheelrail_mj.layer.frame import PackedGeometry, StepFrame
+from wheelrail_mj.layer.records import StepContact  # noqa: F401 - public here
 from wheelrail_mj.layer.response import (  # noqa: F401 - public here
     constrained_hessian,
     dense_constraint_jacobian,
     velocity_map,
     velocity_map_used,
 )
+from wheelrail_mj.layer.rows import point_rows
 from wheelrail_mj.layer.selection import CANDIDATE_GAP_G  # noqa: F401 - public here
+from wheelrail_mj.layer.solve import (  # noqa: F401 - public here
+    creep_stiffness,
+    creep_theta,
+    creep_theta_of,
+)
+from wheelrail_mj.layer.tread import FLANGE_ZONE_FRACTION
 
 # Velocity-level stabilisation gain β of h1 (1.4): the step's normal rows hold
 # J_n v⁺ = −β g / h. That is MuJoCo's reference acceleration J a = −b J v − k g integrated by
@@ -177,11 +196,6 @@ BAUMGARTE_BETA = 0.25
 # Forward speed below which creepages are regularised (m/s); the implicit creep then acts as a
 # stiff damper instead of dividing by a vanishing speed.
 SPEED_EPS = 0.05
-# Contact-mode (injected condim-1 contact) impedance: solimp ~ 1 makes the constraint near-hard,
-# solref time constant of two steps and critical damping (gap < 1 µm at 2e-4 s:
-# docs/architecture.md, "Coupling to MuJoCo").
-CONTACT_SOLIMP = (0.9999, 0.9999, 0.001, 0.5, 2.0)
-CONTACT_SOLREF_STEPS = 2.0
 # Bound of the unilateral solve (WheelRailSolver._active_set): solves per candidate row.
 LCP_MAX_SOLVES_PER_ROW = 3
 # An inactive candidate row whose w = J v⁺ + β g / h at the current solution exceeds this [m/s]
@@ -190,11 +204,6 @@ LCP_MAX_SOLVES_PER_ROW = 3
 LCP_SCREEN_SPEED = 1e-3
 # Arc-length step (m) of the central difference of the track roll (cant ramps, §1.2.2).
 FRAME_RATE_DS = 0.05
-# A main contact flange-side of this fraction of a fixed flange point's s (wheels with
-# ``flange=``, §1.4.3) is in the flange zone: the tread candidate is the normal contact there
-# (the midpoint between the tape circle and the flange point: the cylinder_with_flange tread
-# ends well before, its flange root starts past it).
-FLANGE_ZONE_FRACTION = 0.5
 # Creepages of the saturation secant ε at the mid-step velocity v_n = 1.5 v_{n−1/2} − 0.5
 # v_{n−3/2} (1.5: linear extrapolation by half a step; 1.0 would be the start velocity, first
 # order: 60 m/s, SHE law, 1 ms vs 0.1 ms amplitude 3.0 % apart with it, see module docstring).
@@ -232,87 +241,6 @@ class DivergenceError(RuntimeError):
 class DerailmentStop(RuntimeError):
     """A wheel has no contact with its rail any more (off the rail profile): the run ends
     before the step that would need it, with the state untouched and an event recorded."""
-
-
-# ----------------------------------------------------------------------------- small maths
-def _cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    """Cross product over the last axis, written out (np.cross is slow on small arrays)."""
-    return np.stack(
-        (
-            a[..., 1] * b[..., 2] - a[..., 2] * b[..., 1],
-            a[..., 2] * b[..., 0] - a[..., 0] * b[..., 2],
-            a[..., 0] * b[..., 1] - a[..., 1] * b[..., 0],
-        ),
-        axis=-1,
-    )
-
-
-def point_rows(jp: np.ndarray, jr: np.ndarray, r: np.ndarray, dirs: np.ndarray) -> np.ndarray:
-    """Rows ``dᵀ J_Q`` of points Q on bodies, batched.
-
-    Parameters
-    ----------
-    jp, jr : (n, 3, nv)   translational Jacobian at each body's centre of mass, rotational one
-    r : (n, 3) [m]        Q − centre of mass, world
-    dirs : (n, k, 3)      unit directions d, world
-
-    Returns
-    -------
-    (n, k, nv)            ``dᵀ Jp + ((Q − c) × d)ᵀ Jr``; its transpose maps a force d at Q to
-                          the generalised force (the mapping of ``xfrc_applied``).
-    """
-    rxd = _cross(r[:, None, :], dirs)
-    return np.einsum("nkj,njv->nkv", dirs, jp) + np.einsum("nkj,njv->nkv", rxd, jr)
-
-
-# ----------------------------------------------------------------------------- the step state
-@dataclass
-class StepContact:
-    """What one step computed, per wheel (n wheels; world frame unless said).
-
-    normal_force : (n,) [N]   λ (equality) or MuJoCo's contact force (contact mode)
-    gap : (n,) [m]            h1 before the step (1.4)
-    Q, P : (n, 3) [m]         contact points on wheel and rail
-    T : (n, 3, 3)             rows T1, T2, T3 of {T}
-    normal : (n, 3)           R3, rail normal (into the wheel)
-    creepage : (n, 3)         ξx, ξy [-], ξsp [1/m] (1.27–1.29), explicit, at the step's
-                              extrapolated mid-step velocity (those of the saturation secant)
-    creep_force : (n, 3)      Fx, Fy [N], Mz [N m] applied (implicit, end of step)
-    saturation : (n,)         ε secant factor of the creep law
-    flange_force : (n, 3) [N] flange contact force on the wheel (world), zero if none
-    flange_normal_force : (n,) [N]
-    flange_w : (n,) [m]       w of the flange point, NaN if none
-    semi_axes : (n, 2) [m]    Hertz a, b
-    speed : (n,) [m/s]        forward speed V of the wheel centre (1.27)
-    contact_angle, rolling_radius, w : (n,)
-    lifting : (n,) bool       λ < 0 (wheel needed tension)
-    engaged : (n,) bool       constraint active this step
-    """
-
-    normal_force: np.ndarray
-    gap: np.ndarray
-    Q: np.ndarray
-    P: np.ndarray
-    T: np.ndarray
-    normal: np.ndarray
-    creepage: np.ndarray
-    creep_force: np.ndarray
-    saturation: np.ndarray
-    flange_force: np.ndarray
-    flange_normal_force: np.ndarray
-    flange_w: np.ndarray
-    semi_axes: np.ndarray
-    speed: np.ndarray
-    contact_angle: np.ndarray
-    rolling_radius: np.ndarray
-    w: np.ndarray
-    lifting: np.ndarray
-    engaged: np.ndarray
-    frame_R: np.ndarray
-    frame_origin: np.ndarray
-    kalker: np.ndarray  # (n, 4) k11, k22 [N], k23 [N m], k33 [N m²] of (1.30) used this step
-    x_local: np.ndarray
-    RG_local: np.ndarray
 
 
 @dataclass
@@ -474,6 +402,20 @@ class WheelRailSolver:
             plan_mu=self.__dict__.get("_plan_mu"), mech_out=self.__dict__.get("_mech_out"))
         self._event_model = _events.event_model(v.names, v.side_sign, self.flange_tip_w)
         self._force_model = _forces.ForceModel(self.carrier_body, self.wheel_body)
+        self._flange_model = _flange.FlangeModel(
+            n=self.n, options=self.options, w_fixed=self.flange_w_fixed,
+            geometry=self.geometry, surfaces=self.surfaces, law=self.mechanics.flange_force,
+            track=v.track, mu=v.mu, wheel=self.wheel_body, carrier=self.carrier_body,
+            point_rows=self._point_rows_fast, rows_body=self._fl_body, rows_dir=self._fl_dir,
+            rows_rot=self._fl_rot, rows_out=self._fl_rows, geo=None)
+        self._pair_model = _pairing.PairModel(n=self.n, surfaces=self.surfaces,
+                                              scratch=self._no_droll)
+        self._tread_model = _tread.TreadModel(
+            n=self.n, w_fixed=self.flange_w_fixed, side_sign=v.side_sign,
+            geometry=self.geometry, surfaces=self.surfaces, geo=None)
+        self._second_rows_model = _rows.SecondRowsModel(
+            carrier=self.carrier_body, wheel=self.wheel_body, site_ids=self.site_ids,
+            tree=self._tree, scratch=self._no_droll, geo=None)
         self._bind_stages()
         self.reset()
 
@@ -501,6 +443,20 @@ class WheelRailSolver:
         self._second_friction = (_forces.second_friction_compiled if fast
                                  else _forces.second_friction_numpy)
         self._response = _response.response_compiled if fast else _response.response_numpy
+        self._records_stage = (_records.second_records_compiled if fast
+                               else _records.second_records_numpy)
+        packed = fast and self._geo_ready()
+        self._flange_model.geo = self._geo if packed else None
+        self._flange_stage = (_flange.flange_compiled if packed and self._geo.fl_fused
+                              else _flange.flange_numpy_compiled_rows if fast
+                              else _flange.flange_numpy)
+        self._pair_possible = (_pairing.pair_possible_compiled if fast
+                               else _pairing.pair_possible_numpy)
+        self._pairs_stage = _pairing.pairs_compiled if fast else _pairing.pairs_numpy
+        self._pair_tail = _pairing.pair_tail_compiled if fast else _pairing.pair_tail_numpy
+        self._second_rows_model.geo = self._flange_model.geo
+        self._tread_model.geo = self._flange_model.geo
+        self._second_rows_stage = _rows.second_rows_compiled if fast else _rows.second_rows_numpy
         self._creep_stage = (_creep.creep_terms_compiled
                              if fast and self._creep_model.plan is not None
                              else _creep.creep_terms_numpy)
@@ -526,7 +482,7 @@ class WheelRailSolver:
         self._pairs: _sc.ContactPairs | None = None
         self._pairs_prev: _sc.ContactPairs | None = None
         self._pair_eligible: np.ndarray | None = None
-        self._slope_table: tuple | None = None
+        self._pair_model.slope_table = None
         self.events: list[LiftEvent] = []
         self.stop_requested = False
         self.last: StepContact | None = None
@@ -583,7 +539,7 @@ class WheelRailSolver:
         if not valid.all():
             self._derail_off_rail(d, valid)
         self.warm = cp
-        cp = self._tread_contact(cp, x_loc, RG_loc)
+        cp = _tread.tread_contact_numpy(self._tread_model, cp, x_loc, RG_loc)
         cp = self._pair_contacts(cp, x_loc, RG_loc)
         return cp, R, origin, x_loc, RG_loc
 
@@ -687,12 +643,12 @@ class WheelRailSolver:
             if not np.asarray(cp.valid).all():
                 self._derail_off_rail(d, np.asarray(cp.valid))
             self.warm = cp
-            cp = self._tread_contact(cp, x_loc, RG_loc)
+            cp = _tread.tread_contact_numpy(self._tread_model, cp, x_loc, RG_loc)
             cp = self._pair_contacts(cp, x_loc, RG_loc)
             self._packed_now = None
             return cp, R, origin, x_loc, RG_loc
         if g.any_wf:
-            self._tread_contact_packed(packed, cw, cg, x_loc, RG_loc)
+            _tread.tread_contact_packed(self._tread_model, packed, cw, cg, x_loc, RG_loc)
         cp = self._unpacked(packed, cw, cg, out is bufs[1])
         self.warm = cp  # its candidate_w (the search's) is the next warm start
         self._packed_now = (cp, packed)
@@ -735,16 +691,6 @@ class WheelRailSolver:
         g.gk.contact_at_kernel(kd.pairs, kd.WC, kd.RC, x_loc, RG_loc, w, *out)
         return out[0]
 
-    def _tread_contact_packed(self, packed, cw, cg, x_loc, RG_loc) -> None:
-        """:meth:`_tread_contact` in place on the search's packed rows (candidates untouched:
-        they stay the warm start)."""
-        g = self._geo
-        nbad = _jit.tread_select_kernel(packed, cw, cg, g.has_wf, g.side, g.bound,
-                                        g.w_sel, g.bad)
-        if nbad:
-            bad = g.bad
-            fp = self._contact_at_packed(x_loc, RG_loc, g.w_sel, g.tread)
-            packed[bad] = fp[bad]
     def _pair_contacts(self, cp: Any, x_loc: np.ndarray, RG_loc: np.ndarray,
                        packed: np.ndarray | None = None) -> Any:
         """Two-point contact (:mod:`wheelrail_mj.second_contact`): pair the search's two
@@ -759,14 +705,14 @@ class WheelRailSolver:
         eligible = self._pair_eligible
         if eligible is None:
             eligible = self._pair_eligible = ~np.isfinite(self.flange_w_fixed)
+        pm = self._pair_model
         if not eligible.any() or (self._pairs_prev is None
-                                  and not self._pair_possible(cp, eligible)):
+                                  and not self._pair_possible(pm, cp, eligible)):
             self._pairs_prev = None
             return cp
-        pairs = (self._pair_contacts_fast(cp, eligible) if self._fast
-                 else _sc.pair_contacts(cp, eligible, self._pairs_prev))
+        pairs = self._pairs_stage(pm, cp, eligible, self._pairs_prev)
+        angle_m = angle_2 = w_least = None  # the tail's angle test only where pairs exist
         rows_m = None
-        tail = None  # (pairs, switched, flags) of the compiled tail
         if pairs.has_second.any():
             has = pairs.has_second
             w2 = np.where(has, pairs.second_w, pairs.main_w)
@@ -785,20 +731,9 @@ class WheelRailSolver:
                 f2 = self.geometry.contact_at(self.surfaces, x_loc, RG_loc, w2)
                 angle_m = np.asarray(fm.contact_angle)
             self._second_fp = f2
-            if self._fast:
-                tail = self._pair_tail_fast(pairs, angle_m, f2.contact_angle, cp.w)
-            else:
-                pairs = _sc.keep_distinct_angles(pairs, angle_m,
-                                                 np.asarray(f2.contact_angle),
-                                                 np.asarray(cp.w))
-        if tail is None and self._fast:
-            tail = self._pair_tail_fast(pairs, None, None, None)
-        if tail is not None:
-            pairs, switched, flags = tail
-        else:
-            switched = _sc.role_switched(self._pairs_prev, pairs)
-            flags = ((1 if pairs.has_second.any() else 0) | (2 if switched.any() else 0)
-                     | (4 if pairs.swapped.any() else 0))
+            angle_2, w_least = f2.contact_angle, cp.w
+        pairs, switched, flags = self._pair_tail(pm, pairs, self._pairs_prev, angle_m, angle_2,
+                                                 w_least)
         if flags & 2 and not self.frozen:
             # the main contact continues last step's second one: its λ history and state
             sp = self.second_prev.copy()
@@ -829,65 +764,6 @@ class WheelRailSolver:
         object.__setattr__(f2, "valid", buf[0][:, O_VALID] != 0.0)
         return f2
 
-    def _pair_tail_fast(self, pairs: _sc.ContactPairs, angle_m, angle_2, w_least):
-        """second_contact.keep_distinct_angles (where ``angle_m`` is given) and role_switched
-        as one compiled call (:func:`_solver_jit.pair_tail_kernel`). Returns (pairs, switched
-        (n,) bool, flags: bit 0 a second contact, 1 a switch, 2 a swap)."""
-        n = self.n
-        prev = self._pairs_prev
-        nan = self._no_droll
-        out = _sc.ContactPairs(np.empty(n), np.empty(n), np.empty(n, dtype=np.bool_))
-        switched = np.empty(n, dtype=np.bool_)
-        do = angle_m is not None
-        flags = _jit.pair_tail_kernel(
-            pairs.main_w, pairs.second_w, pairs.swapped, do, angle_m if do else nan,
-            angle_2 if do else nan, w_least if do else nan, prev is not None,
-            nan if prev is None else prev.main_w, nan if prev is None else prev.second_w,
-            _sc.SECOND_CONTACT_MIN_ANGLE, out.main_w, out.second_w, out.swapped, switched)
-        return out, switched, flags
-
-    def _pair_possible(self, cp: Any, eligible: np.ndarray) -> bool:
-        """Quick test before the pairing: may any wheel's two least-gap minima form a pair
-        (both within the window, far enough apart, contact angles different enough)? The
-        angles from a table of the wheel profile's slope angle atan ρ'(w), made once: the two
-        points of one wheel share its roll, so their contact angles differ by the difference of
-        the profile angles."""
-        cw, cg = cp.candidate_w, cp.candidate_gap
-        win = _sc.SECOND_CONTACT_WINDOW
-        if self._fast and self._slope_table is not None:
-            ang, lo, inv = self._slope_table
-            return _jit.pair_possible_kernel(
-                cw, cg, eligible, ang, lo, inv, win, _sc.SECOND_CONTACT_MIN_SEPARATION,
-                0.8 * _sc.SECOND_CONTACT_MIN_ANGLE)
-        ok = eligible & (cg[:, 1] <= win) & (cg[:, 0] <= win)
-        if not ok.any():
-            return False
-        idx = np.flatnonzero(ok)
-        w0, w1 = cw[idx, 0], cw[idx, 1]
-        far = np.abs(w1 - w0) >= _sc.SECOND_CONTACT_MIN_SEPARATION
-        if not far.any():
-            return False
-        tab = self._slope_table
-        if tab is None:
-            S = self.surfaces
-            grid = S.w_lo[:, None] + (S.w_hi - S.w_lo)[:, None] * np.linspace(0.0, 1.0, 4096)
-            tab = self._slope_table = (
-                np.ascontiguousarray(np.arctan(S.wheel_fast.eval(grid)[1])),
-                np.ascontiguousarray(S.w_lo, dtype=float),
-                np.ascontiguousarray(4095.0 / (S.w_hi - S.w_lo), dtype=float))
-        ang, lo, inv = tab
-        if self._fast:  # the same test as one compiled pass (_solver_jit.pair_possible_kernel)
-            return _jit.pair_possible_kernel(
-                cw, cg, eligible, ang, lo, inv, _sc.SECOND_CONTACT_WINDOW,
-                _sc.SECOND_CONTACT_MIN_SEPARATION, 0.8 * _sc.SECOND_CONTACT_MIN_ANGLE)
-        # (both candidates are finite where their gaps passed the window test)
-        i0 = np.minimum(np.maximum(((w0 - lo[idx]) * inv[idx]).astype(np.intp), 0), 4095)
-        i1 = np.minimum(np.maximum(((w1 - lo[idx]) * inv[idx]).astype(np.intp), 0), 4095)
-        # 0.8: the table's grid (130 mm / 4096) and the contact angle's deviation from the
-        # profile angle at a point off the exact root leave this much margin
-        da = np.abs(ang[idx, i1] - ang[idx, i0])
-        return bool((far & (da >= 0.8 * _sc.SECOND_CONTACT_MIN_ANGLE)).any())
-
     def _second_rows(self, m: mujoco.MjModel, d: mujoco.MjData, pre: StepFrame) -> dict | None:
         """The second contacts of this step's pairs: points, normals, gaps and rows.
 
@@ -902,103 +778,8 @@ class WheelRailSolver:
         has = pairs.has_second
         idx = np.flatnonzero(has)
         fp = self._second_fp  # evaluated by _pair_contacts at this step's pose
-        if (self._fast and self._geo_ready() and self._geo.pair_bufs is not None
-                and fp.w.base is self._geo.pair_bufs[1][0]):  # the packed evaluation
-            return self._second_rows_fast(d, pre, idx)
-        R, origin = pre.R[idx], pre.origin[idx]
-        Q_loc = np.asarray(fp.Q)[idx]
-        Q = origin[:, :] + np.einsum("nj,nji->ni", Q_loc, R)
-        normal = np.einsum("nj,nji->ni", np.asarray(fp.R)[idx, 2, :], R)
-        tan_a = np.asarray(fp.tan_alpha)[idx]
-        cos_a = 1.0 / np.sqrt(1.0 + tan_a * tan_a)
-        gap = np.asarray(fp.gap)[idx] * cos_a
-        m_ = idx.size
-        carrier = np.asarray(self.carrier_body, dtype=np.int64)[idx]
-        wheel = np.asarray(self.wheel_body, dtype=np.int64)[idx]
-        x_site = np.asarray(d.site_xpos)[np.asarray(self.site_ids)[idx]]
-        body = np.concatenate([carrier, np.repeat(wheel, 3), carrier])
-        pts = np.concatenate([Q, np.repeat(Q, 3, axis=0), x_site])
-        dirs = np.concatenate([normal, np.tile(np.eye(3), (m_, 1)),
-                               np.asarray(self._frame_R)[idx, 0, :]])
-        rows = np.zeros((5 * m_, d.qvel.shape[0]))
-        _jit.point_rows_kernel(d.cdof, d.subtree_com, *self._tree, body, pts, dirs,
-                               np.zeros(5 * m_, dtype=np.bool_), rows, True)
-        qvel = pre.qvel
-        J = rows[:m_]
-        J_rate = J
-        if self._droll is not None:  # the cant ramp's roll rate at the wheel, from _prepare
-            droll = self._droll[idx]
-            if droll.any():
-                dh_ds = -droll * (Q_loc[:, 1] + tan_a * Q_loc[:, 2])
-                J_rate = J + (dh_ds * cos_a)[:, None] * rows[4 * m_:]
-        v_mat = (rows[m_: 4 * m_] @ qvel).reshape(m_, 3)
-        return dict(wheel=idx, w=pairs.second_w[idx], Q=Q, normal=normal, gap=gap, J=J,
-                    J_rate=J_rate, v_material=v_mat, carrier=carrier, wheel_body=wheel)
-
-    def _second_rows_fast(self, d: mujoco.MjData, pre: StepFrame, idx: np.ndarray) -> dict:
-        """:meth:`_second_rows` as one compiled call on the packed rows of the second contacts
-        (:func:`_solver_jit.second_rows_kernel`, same equations)."""
-        m_ = idx.size
-        nv = d.qvel.shape[0]
-        Q, normal = np.empty((m_, 3)), np.empty((m_, 3))
-        gap, v_mat = np.empty(m_), np.empty((m_, 3))
-        J, J_rate = np.empty((m_, nv)), np.empty((m_, nv))
-        droll = self._droll
-        fp = self._geo.pair_bufs[1][0]
-        rate = _jit.second_rows_kernel(
-            fp, idx, pre.R, pre.origin, self.carrier_body, self.wheel_body,
-            self._geo.x_site, self._frame_R, d.cdof, d.subtree_com, *self._tree,
-            pre.qvel, self._no_droll if droll is None else droll, droll is not None, Q,
-            normal, gap, J, J_rate, v_mat)
-        return dict(wheel=idx, w=self._pairs.second_w[idx], Q=Q, normal=normal, gap=gap, J=J,
-                    J_rate=J_rate if rate else J, v_material=v_mat,
-                    carrier=self.carrier_body[idx], wheel_body=self.wheel_body[idx])
-
-    def _pair_contacts_fast(self, cp: Any, eligible: np.ndarray) -> _sc.ContactPairs:
-        """:func:`second_contact.pair_contacts` as one compiled call
-        (:func:`_solver_jit.pair_contacts_kernel`)."""
-        n = self.n
-        prev = self._pairs_prev
-        main_w, second_w = np.empty(n), np.empty(n)
-        swapped = np.empty(n, dtype=np.bool_)
-        nan = self._no_droll if prev is None else None
-        _jit.pair_contacts_kernel(
-            cp.candidate_w, cp.candidate_gap, cp.w, eligible, prev is not None,
-            nan if prev is None else prev.main_w, nan if prev is None else prev.second_w,
-            _sc.SECOND_CONTACT_WINDOW, _sc.SECOND_CONTACT_MIN_SEPARATION, main_w, second_w,
-            swapped)
-        return _sc.ContactPairs(main_w, second_w, swapped)
-
-    def _tread_contact(self, cp: Any, x_loc: np.ndarray, RG_loc: np.ndarray) -> Any:
-        """On a wheel with a fixed flange point (``flange=``, §1.4.3) the normal contact is the
-        tread's: where the search's global minimum lies in the flange zone (flange-side of
-        FLANGE_ZONE_FRACTION × the flange point's s), the best candidate on the tread side
-        replaces it (evaluated by ``contact_at``), and the flange carries its elastic force.
-
-        Without this the two contacts fight (module docstring, "Flange contact"): the elastic
-        flange needs penetration to push, which makes it the global minimum, the equality then
-        holds the flange at h1 = 0 and the tread lifts; a cylindrical wheelset pushed with 3 kN
-        chattered between the two and never reached statics (ΣY = 2 × the push)."""
-        wf = self.flange_w_fixed
-        if not np.isfinite(wf).any():
-            return cp
-        side = np.asarray(self.vehicle.side_sign)
-        bound = FLANGE_ZONE_FRACTION * wf * side  # w·side below this: flange zone (NaN: none)
-        w = np.asarray(cp.w)
-        bad = np.isfinite(wf) & (w * side < bound)
-        if not bad.any():
-            return cp
-        cw = np.asarray(cp.candidate_w)
-        cg = np.where(np.isfinite(cw) & (cw * side[:, None] >= bound[:, None]),
-                      np.asarray(cp.candidate_gap), np.inf)
-        k = np.argmin(cg, axis=1)
-        rows = np.arange(self.n)
-        bad &= np.isfinite(cg[rows, k])
-        if not bad.any():
-            return cp
-        fp = self.geometry.contact_at(self.surfaces, x_loc, RG_loc,
-                                      np.where(bad, cw[rows, k], w))
-        return _geometry_mod.replace_wheels(cp, fp, bad)
+        return self._second_rows_stage(self._second_rows_model, d, pre, pairs, idx, fp,
+                                       self._droll, self._frame_R)
 
     @staticmethod
     def _to_world_vec(R: np.ndarray, v_loc: np.ndarray) -> np.ndarray:
@@ -1279,7 +1060,7 @@ class WheelRailSolver:
         rootid, dofadr, dofnum, parentid, dofpar = self._tree
         # out is one of the solver's zero-initialised row buffers with fixed row bodies: only
         # the chains are written (clear=False), the rest stays zero
-        _jit.point_rows_kernel(d.cdof, d.subtree_com, rootid, dofadr, dofnum, parentid, dofpar,
+        _rows.point_rows_kernel(d.cdof, d.subtree_com, rootid, dofadr, dofnum, parentid, dofpar,
                                body, point, dirs, rot, out, False)
         return out
 
@@ -1480,90 +1261,10 @@ class WheelRailSolver:
 
     def _flange(self, d: mujoco.MjData, pre: StepFrame
                 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """Flange (second-contact) forces of §1.4.3, explicit. Returns force (n,3) world,
-        normal force (n,), the flange point's w (n,) (NaN: none)."""
-        n = self.n
-        if self._fast and self._geo_ready() and self._geo.fl_fused:
-            res = self._flange_fast(d, pre)
-            if res is not None:
-                return res
-        F = np.zeros((n, 3))
-        FN = np.zeros(n)
-        cp = pre.cp
-        # only the annotated fixed flange point (module docstring, "Flange contact"): a second
-        # gap minimum of the search is never deeper than the main contact, which is the global
-        # minimum held at h1 = 0
-        wf = self.flange_w_fixed
-        has = np.isfinite(wf)
-        if not (self.options.flange and has.any()):
-            return F, FN, np.full(n, np.nan)
-        fp = self.geometry.contact_at(
-            self.surfaces, pre.x_loc, pre.RG_loc, np.where(has, wf, np.asarray(cp.w))
-        )
-        R = pre.R
-        nf = self._to_world_vec(R, np.asarray(fp.R)[:, 2, :])
-        cosa = 1.0 / np.sqrt(1.0 + np.asarray(fp.tan_alpha) ** 2)
-        # gap h1 is vertical; its normal distance is h1 cos α
-        pen = np.where(has, -np.asarray(fp.gap) * cosa, 0.0)
-        Qf = pre.origin + self._to_world_vec(R, np.asarray(fp.Q))
-        xipos = np.asarray(d.xipos)
-        if self._fast:
-            pts = np.concatenate([np.repeat(Qf, 3, axis=0), np.repeat(Qf, 3, axis=0)])
-            vel = self._point_rows_fast(d, self._fl_body, pts, self._fl_dir, self._fl_rot,
-                                        self._fl_rows) @ pre.qvel
-            v_mat = vel[: 3 * n].reshape(n, 3)
-            v_frz = vel[3 * n:].reshape(n, 3)
-        else:
-            v_mat, v_frz = self._flange_velocities(pre, Qf, xipos)
-        rate = -np.sum(v_frz * nf, axis=1)
-        tr = self.vehicle.track
-        ff = self.mechanics.flange_force(
-            np.maximum(pen, 0.0), rate, nf, v_mat, k_rail=tr.rail_lateral_stiffness,
-            c_rail=tr.rail_lateral_damping, mu=self.vehicle.mu,
-        )
-        on = has & (pen > 0)
-        F = np.where(on[:, None], np.asarray(ff.force), 0.0)
-        FN = np.where(on, np.asarray(ff.normal_force), 0.0)
-        self._flange_apply = (Qf, on)
-        return F, FN, np.where(on, wf, np.nan)
-
-    def _flange_fast(self, d: mujoco.MjData, pre: StepFrame):
-        """:meth:`_flange` + :meth:`_apply_flange` as two compiled calls (the contact at the
-        flange circles, then :func:`_solver_jit.flange_kernel`: the flange law of
-        mechanics.flange, the point velocities from ``cvel``, the ``xfrc_applied``). None where
-        an input is not finite (the numpy path then raises flange_force's message)."""
-        n = self.n
-        g = self._geo
-        if not (self.options.flange and g.any_wf):
-            return np.zeros((n, 3)), np.zeros(n), np.full(n, np.nan)
-        w_fl = g.w_fl  # the fixed flange circle, else the contact's (no flange point)
-        np.copyto(w_fl, pre.cp.w, where=~g.has_wf)
-        fp = self._contact_at_packed(pre.x_loc, pre.RG_loc, w_fl, g.fl)
-        F = np.empty((n, 3))
-        FN = np.empty(n)
-        wf = np.empty(n)
-        Qf = np.empty((n, 3))
-        tr = self.vehicle.track
-        ok = _jit.flange_kernel(fp, pre.R, pre.origin, g.has_wf, self.flange_w_fixed,
-                                d.xipos, d.cvel, d.subtree_com, g.rootid, self.wheel_body,
-                                self.carrier_body, float(tr.rail_lateral_stiffness),
-                                float(tr.rail_lateral_damping), g.mu, g.v_reg,
-                                d.xfrc_applied, F, FN, wf, Qf)
-        if not ok:
-            return None
-        self._flange_apply = None  # applied by the kernel
+        """Flange (second-contact) forces of §1.4.3, explicit (:mod:`wheelrail_mj.layer.flange`).
+        Returns force (n,3) world, normal force (n,), the flange point's w (n,) (NaN: none)."""
+        F, FN, wf, self._flange_apply = self._flange_stage(self._flange_model, d, pre)
         return F, FN, wf
-
-    def _flange_velocities(self, pre: StepFrame, Qf: np.ndarray, xipos: np.ndarray):
-        """Velocities (n, 3) of the material and frozen wheel points at the flange point."""
-        n = self.n
-        rw = Qf - xipos[self.wheel_body]
-        rc = Qf - xipos[self.carrier_body]
-        v_mat = np.einsum("nkv,v->nk", point_rows(pre.jpw, pre.jrw, rw, np.eye(3)[None]
-                                                  .repeat(n, 0)), pre.qvel)
-        v_frz = np.einsum("nkv,v->nk", point_rows(pre.jpc, pre.jrc, rc, np.eye(3)[None]
-                                                  .repeat(n, 0)), pre.qvel)
-        return v_mat, v_frz
 
     def _solve_system(self, pre: StepFrame, a0, H, P, h: float, engaged: np.ndarray,
                       qvel: np.ndarray, fixed_normal: np.ndarray | None = None,
@@ -1577,60 +1278,9 @@ class WheelRailSolver:
         if self._fast:
             return self._solve_system_fast(pre, a0, H, P, h, engaged, qvel, fixed_normal,
                                            extra)
-        n = self.n
-        nv = qvel.shape[0]
-        Jn, Jc = pre.Jn, pre.Jc
-        cont = engaged if fixed_normal is None else np.zeros(n, dtype=bool)
-        idx_n = np.flatnonzero(cont)
-        Jx = np.zeros((0, nv)) if extra is None else extra[0]
-        Jxr = np.zeros((0, nv)) if extra is None else extra[1]
-        gx = np.zeros(0) if extra is None else extra[2]
-        Jall = np.concatenate([Jn[idx_n], Jx, Jc.reshape(3 * n, nv)], axis=0)  # (k, nv) forces
-        Jrow = np.concatenate([pre.Jn_rate[idx_n], Jxr, Jc.reshape(3 * n, nv)], axis=0)
-        Y = np.linalg.solve(H, Jall.T)  # H⁻¹ Jᵀ (nv, k)
-        if P is not None:
-            Y = P @ Y
-            vfree = qvel + h * (P @ a0)
-        else:
-            vfree = qvel + h * a0
-        G = h * Y
-        k = Jall.shape[0]
-        kn = idx_n.size + gx.size
-        # creep gain E_i = ε_i C_i / V_i, zero for wheels off their rail or creep disabled
-        in_contact = engaged if fixed_normal is None else fixed_normal > 0
-        gain = np.where(in_contact & self.options.creep, pre.eps / pre.speed, 0.0)
-        E = pre.C * gain[:, None, None]  # (n,3,3)
-        Ebd = np.zeros((3 * n, 3 * n))
-        for_i = np.arange(n)
-        rows = (3 * for_i[:, None, None] + np.arange(3)[None, :, None])
-        cols = (3 * for_i[:, None, None] + np.arange(3)[None, None, :])
-        Ebd[rows, cols] = E
-        A = np.zeros((k, k))
-        b = np.zeros(k)
-        JG = Jrow @ G  # (k, k)
-        Jv = Jrow @ vfree
-        if kn:
-            A[:kn] = JG[:kn]
-            # h1 is vertical; the rows are normal-distance rates: the normal gap is h1 cos α
-            gap = np.concatenate([(np.asarray(pre.cp.gap) * pre.cos_a)[idx_n], gx])
-            b[:kn] = -self.options.beta * gap / h - Jv[:kn]
-        if self.options.implicit_creep:
-            # θ-method on the creep rows (module docstring): F = −E J_t (θ v⁺ + (1 − θ) v)
-            x = creep_stiffness(Ebd @ JG[kn:, kn:])
-            self._creep_stiffness[:] = x
-            theta = creep_theta_of(x, self._theta_min)
-            A[kn:] = Ebd @ (theta[:, None] * JG[kn:])
-            A[kn:, kn:] += np.eye(3 * n)
-            Jq = Jc.reshape(3 * n, nv) @ qvel
-            b[kn:] = -Ebd @ (theta * Jv[kn:] + (1.0 - theta) * Jq)
-        else:
-            A[kn:, kn:] = np.eye(3 * n)
-            b[kn:] = -Ebd @ (Jc.reshape(3 * n, nv) @ qvel)
-        sol = np.linalg.solve(A, b)
-        lam = np.zeros(n)
-        lam[idx_n] = sol[: idx_n.size]
-        F = sol[kn:].reshape(n, 3)
-        return lam, F, sol[idx_n.size: kn]
+        return _solve.solve_system_numpy(self.n, self.options, self._theta_min,
+                                         self._creep_stiffness, pre, a0, H, P, h, engaged,
+                                         qvel, fixed_normal, extra)
 
     def _solve_indices(self, engaged: np.ndarray) -> tuple:
         """The sparse solve's index arrays of an engaged pattern (its normal rows, the rows'
@@ -2028,42 +1678,17 @@ class WheelRailSolver:
         return self._second_records(sec, lam2, ft, Ff, FNf, wf)
 
     def _second_records(self, sec: dict | None, lam2, ft, Ff, FNf, wf):
-        """The second contacts in the flange records; keeps λ₂ for the next step's friction."""
+        """The second contacts in the flange records (:mod:`wheelrail_mj.layer.records`);
+        keeps λ₂ for the next step's friction."""
         if sec is None:
             self.second_point = np.full((self.n, 3), np.nan)
             if not self.frozen:
                 self.second_prev = np.zeros(self.n)
             return Ff, FNf, wf
-        idx = sec["wheel"]
-        if self._fast:  # one compiled call, the same sums
-            n = self.n
-            sp = np.empty((n, 3))
-            Ff2, FNf2, wf2 = np.empty((n, 3)), np.empty(n), np.empty(n)
-            prev = np.empty(n) if not self.frozen else self._no_droll
-            _jit.second_records_kernel(
-                idx, np.ascontiguousarray(lam2, dtype=float), sec["normal"],
-                sec["normal"] if ft is None else ft, ft is not None, sec["Q"], sec["w"],
-                np.asarray(Ff, dtype=float), np.asarray(FNf, dtype=float),
-                np.asarray(wf, dtype=float), sp, Ff2, FNf2, wf2, prev, not self.frozen)
-            self.second_point = sp
-            if not self.frozen:
-                self.second_prev = prev
-            return Ff2, FNf2, wf2
-        fN = lam2[:, None] * sec["normal"]
-        if ft is None:
-            ft = np.zeros_like(fN)
-        on = lam2 > 0
-        self.second_point = np.full((self.n, 3), np.nan)
-        self.second_point[idx[on]] = sec["Q"][on]
-        Ff = np.array(Ff)
-        FNf = np.array(FNf)
-        wf = np.array(wf)
-        Ff[idx] += fN + ft
-        FNf[idx] += lam2
-        wf[idx] = np.where(on, sec["w"], wf[idx])
-        if not self.frozen:
-            self.second_prev = np.zeros(self.n)
-            self.second_prev[idx] = np.maximum(lam2, 0.0)
+        Ff, FNf, wf, self.second_point, prev = self._records_stage(
+            self.n, sec, lam2, ft, Ff, FNf, wf, not self.frozen, self._no_droll)
+        if prev is not None:
+            self.second_prev = prev
         return Ff, FNf, wf
 
     def _check_derail(self, d: mujoco.MjData, gap: np.ndarray, w: np.ndarray) -> None:
@@ -2088,47 +1713,14 @@ class WheelRailSolver:
         _forces.flange_numpy(self._force_model, d, *self._flange_apply, Ff)
 
     def _record(self, pre, lam, F, Ff, FNf, wf, lifting, gap) -> StepContact:
-        cp = pre.cp
-        hz = pre.hz
-        # the contact's arrays are views of the geometry's reused buffers on the fast path:
-        # the StepContact owns copies
-        return StepContact(
-            normal_force=lam, gap=np.array(gap), Q=pre.Qw, P=pre.Pw, T=pre.Tw,
-            normal=pre.nw, creepage=pre.xi, creep_force=F, saturation=pre.eps,
-            flange_force=Ff, flange_normal_force=FNf, flange_w=wf,
-            semi_axes=(pre.semi_axes if pre.semi_axes is not None else
-                       np.stack([np.asarray(hz.a), np.asarray(hz.b)], axis=1)),
-            speed=pre.speed, contact_angle=np.array(cp.contact_angle),
-            rolling_radius=np.array(cp.rolling_radius), w=np.array(cp.w),
-            lifting=lifting, engaged=self.engaged.copy(), frame_R=pre.R,
-            frame_origin=pre.origin, kalker=pre.kalker, x_local=pre.x_loc,
-            RG_local=pre.RG_loc,
-        )
+        return _records.step_record(pre, lam, F, Ff, FNf, wf, lifting, gap, self.engaged)
 
     # ------------------------------------------------------------------ contact mode
     def _contact_geoms(self, m: mujoco.MjModel) -> tuple[int, np.ndarray]:
-        if hasattr(self, "_cgeoms"):
-            return self._cgeoms
-        world = np.flatnonzero(np.asarray(m.geom_bodyid) == 0)
-        if world.size == 0:
-            raise ValueError(
-                f"{self.vehicle.path}: normal='contact' injects MuJoCo contacts between a world "
-                "geom (the rail) and a geom of each wheel's carrier: add a geom to <worldbody> "
-                "(e.g. a rail or floor with contype=0 conaffinity=0)"
-            )
-        gbody = np.asarray(m.geom_bodyid)
-        wheel_geoms = np.empty(self.n, dtype=int)
-        for i, b in enumerate(self.carrier_body):
-            g = np.flatnonzero(gbody == b)
-            if g.size == 0:
-                g = np.flatnonzero(gbody == self.wheel_body[i])
-            if g.size == 0:
-                raise ValueError(
-                    f"{self.vehicle.path}: normal='contact' needs a geom on the carrier or wheel "
-                    f"body of wheel {self.vehicle.names[i]!r}"
-                )
-            wheel_geoms[i] = g[0]
-        self._cgeoms = (int(world[0]), wheel_geoms)
+        if not hasattr(self, "_cgeoms"):
+            v = self.vehicle
+            self._cgeoms = _contact_mode.contact_geoms(m, v.path, v.names, self.carrier_body,
+                                                       self.wheel_body)
         return self._cgeoms
 
     def _inner_contact_mode(self, m: mujoco.MjModel, d: mujoco.MjData) -> StepContact:
@@ -2154,52 +1746,9 @@ class WheelRailSolver:
         (Ff, FNf, wf), ft2, _maps, (_lam, F_joint, active, _lam2, act2) = self._joint_solve(
             m, d, pre, sec, h)
         self.engaged = active
-        first = d.ncon
-        pos = pre.Qw
-        nrm = pre.nw
-        t1s = pre.Tw[:, 0]
-        dist = gap * cosa
-        wheel_of = np.arange(self.n)
-        if inj2.any():
-            pos = np.concatenate([pos, sec["Q"][inj2]])
-            nrm = np.concatenate([nrm, sec["normal"][inj2]])
-            # any tangent: condim 1 has no friction rows
-            n2 = sec["normal"][inj2]
-            t2 = np.stack([np.ones(n2.shape[0]), np.zeros(n2.shape[0]),
-                           np.zeros(n2.shape[0])], axis=1)
-            t2 = t2 - np.sum(t2 * n2, axis=1)[:, None] * n2
-            t2 /= np.linalg.norm(t2, axis=1)[:, None]
-            t1s = np.concatenate([t1s, t2])
-            dist = np.concatenate([dist, sec["gap"][inj2]])
-            wheel_of = np.concatenate([wheel_of, sec["wheel"][inj2]])
-        for i in range(pos.shape[0]):  # mj_addContact takes one contact per call
-            con = mujoco.MjContact()
-            gw = int(g_wheel[wheel_of[i]])
-            con.geom = [g_world, gw]
-            con.geom1, con.geom2 = g_world, gw
-            con.flex = [-1, -1]
-            con.elem = [-1, -1]
-            con.vert = [-1, -1]
-            con.pos = pos[i]
-            t1 = t1s[i]
-            t2 = _cross(nrm[i], t1)
-            con.frame = np.concatenate([nrm[i], t1, t2])
-            con.dist = float(dist[i])  # normal distance
-            con.dim = 1
-            con.includemargin = 0.0
-            con.mu = 0.0
-            con.friction = np.zeros(5)
-            con.solref = [CONTACT_SOLREF_STEPS * h, 1.0]
-            con.solreffriction = [0.0, 0.0]
-            con.solimp = list(CONTACT_SOLIMP)
-            con.exclude = 0
-            if mujoco.mj_addContact(m, d, con):
-                raise RuntimeError("MuJoCo's contact buffer is full (raise <size nconmax>)")
-        mujoco.mj_makeConstraint(m, d)
-        mujoco.mj_island(m, d)
-        mujoco.mj_projectConstraint(m, d)
-        mujoco.mj_referenceConstraint(m, d)
-        self._frame_rate_aref(d, pre, first, sec, inj2)
+        first = _contact_mode.inject_contacts(m, d, pre, sec, inj2, gap * cosa, g_world,
+                                              g_wheel, h)
+        _contact_mode.frame_rate_aref(d, pre, first, sec, inj2, self._straight)
         # Where MuJoCo's own pre-creep solve has the same contacts carrying as the joint solve,
         # its rows in H predict its own final solve exactly: the creep comes from that (a
         # contact jump then resolves as MuJoCo resolves it; the joint solve's hard rows differ
@@ -2224,36 +1773,9 @@ class WheelRailSolver:
         # the normal force is MuJoCo's solution with the creep forces present: read after step2
         return self._record(pre, N_now, F, Ff, FNf, wf, np.zeros(self.n, dtype=bool), gap)
 
-    def _frame_rate_aref(self, d: mujoco.MjData, pre: StepFrame, first: int,
-                         sec: dict | None = None, inj2: np.ndarray | None = None) -> None:
-        """Add the local track frame's motion to the injected contacts' reference acceleration.
-
-        MuJoCo's rate of an injected contact is ``J_n v`` (the wheel's motion against a fixed
-        world geom); on a cant ramp the rail itself turns under the wheel (the ``Jn_rate`` term
-        of :meth:`_frame_rate_rows`, which the equality rows carry). Left out, the soft contact
-        tracks the rail with the lag of its damping term ``B``: measured ~0.1 mm penetration at
-        20 m/s on a 0.06/20 m ramp. ``aref = −B (J_n v + r) − K·imp·pos`` with ``r = (Jn_rate −
-        J_n) v`` restores it (the force keeps MuJoCo's row, along the rail normal)."""
-        if self._straight or pre.Jn_rate is pre.Jn:
-            return
-        extra = (pre.Jn_rate - pre.Jn) @ pre.qvel
-        if sec is not None and inj2.any() and sec["J_rate"] is not sec["J"]:
-            extra = np.concatenate([extra, ((sec["J_rate"] - sec["J"])[inj2]) @ pre.qvel])
-        if not np.any(extra):
-            return
-        for k in range(extra.size):
-            adr = d.contact[first + k].efc_address
-            if adr >= 0:
-                d.efc_aref[adr] -= d.efc_KBIP[adr, 1] * extra[k]
-
     @staticmethod
     def _contact_normal_forces(d: mujoco.MjData, first: int) -> np.ndarray:
-        n = d.ncon - first
-        out = np.zeros(n)
-        for k in range(n):
-            adr = d.contact[first + k].efc_address
-            out[k] = d.efc_force[adr] if adr >= 0 else 0.0
-        return out
+        return _contact_mode.contact_normal_forces(d, first)
 
 
 def armature_free_tolerance(m: mujoco.MjModel) -> float:
@@ -2276,39 +1798,6 @@ def armature_free_tolerance(m: mujoco.MjModel) -> float:
     if not (mi > 0 and free > 0) or free >= mi:
         return tol
     return tol * free / mi
-
-
-def creep_theta(EJG: np.ndarray, theta_min: float) -> np.ndarray:
-    """Weight θ of the end-of-step velocity in the creep rows, per wheel (module docstring).
-
-    Parameters
-    ----------
-    EJG : (3n, 3n)      ``E J_t G_t``: the creep forces' change of the creep velocities over one
-                        step per unit force, times the gains E = ε C / V (dimensionless)
-    theta_min : float   1/2 (trapezoidal, second order) or 1 (backward Euler)
-
-    Returns
-    -------
-    (3n,)               θ_w = max(θ_min, 1 − g/x_w) on the three rows of wheel w (g =
-                        :data:`CREEP_THETA_GUARD`), with x_w the Gershgorin bound (largest
-                        absolute row sum over the wheel's rows) of the step's stiffest creep mode
-                        h/τ: the amplification (1 − (1 − θ) x)/(1 + θ x) of a creep mode then
-                        stays in (−1/3, 1) for every x (at most a ringing damped 3× per step).
-    """
-    return creep_theta_of(creep_stiffness(EJG), theta_min)
-
-
-def creep_stiffness(EJG: np.ndarray) -> np.ndarray:
-    """x_w (n,): the Gershgorin bound (largest absolute row sum over wheel w's three rows) of
-    ``E J_t G_t`` (3n, 3n), the step's stiffest creep mode h/τ of each wheel."""
-    return np.abs(EJG).sum(axis=1).reshape(-1, 3).max(axis=1)
-
-
-def creep_theta_of(x: np.ndarray, theta_min: float) -> np.ndarray:
-    """θ (3n,) of :func:`creep_theta` from the wheels' stiffness bounds x (n,)."""
-    th = np.maximum(theta_min, 1.0 - CREEP_THETA_GUARD / np.maximum(x, 1e-300))
-    return np.repeat(np.minimum(th, 1.0), 3)
-
 
 
 _NO_GAP = np.zeros(0)  # no extra rows (solve_inputs_kernel)

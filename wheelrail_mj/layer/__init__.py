@@ -5,6 +5,10 @@
 * the stages moved out of :class:`wheelrail_mj.solver.WheelRailSolver` so far, each with its
   numpy and compiled versions of one signature: :mod:`.creep` (creep terms, with
   :mod:`.creep_fused`), :mod:`.response` (MuJoCo's response), :mod:`.selection` (candidate rows
-  of the unilateral solve), :mod:`.forces` (forces into MuJoCo), :mod:`.jump` (contact-jump
-  correction), :mod:`.events` (lift, landing, derailment).
+  of the unilateral solve), :mod:`.forces` (forces into MuJoCo), :mod:`.flange` (the flange
+  force of §1.4.3), :mod:`.tread` (the tread choice), :mod:`.pairing` (two-point pairing),
+  :mod:`.rows` (point rows, the second contacts' rows), :mod:`.records` (the step's record),
+  :mod:`.jump` (contact-jump correction), :mod:`.events` (lift, landing, derailment),
+  :mod:`.contact_mode` (the contact normal mode's injection into MuJoCo), :mod:`.solve` (the
+  unilateral solve's linear system, readable version).
 """
