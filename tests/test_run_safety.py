@@ -191,7 +191,10 @@ def test_time_step_too_large_is_named():
     """Criterion of Simulation.time_step_check: V dt against 1/8 of the kinematic wavelength
     2π √(r0 e / 0.3) (r0 = 0.46 m, e = 0.75 m: 6.74 m, so 0.84 m per step). 60 m/s × 0.02 s =
     1.2 m is too large (that run lifts a wheel), 40 m/s × 0.02 s = 0.8 m and the default
-    1 ms are not; the stop reason of the failing run names the time step."""
+    1 ms are not; the summary of such a run names it, and the stop reason of a failing run.
+    With the end-of-step gap projection the wheels are held on their rails through the flange
+    impacts of this run, so it completes (its summary still carries the warning); without it
+    the run lifts a wheel, the stop the time step must be named in."""
     from wheelrail_mj.commands.run import offset_lateral
     from wheelrail_mj.simulation import Simulation
 
@@ -200,6 +203,8 @@ def test_time_step_too_large_is_named():
     sim = Simulation(SUSPENDED, speed=60.0, dt=0.02)
     why = sim.time_step_check()
     assert why and "dt = 0.02 s" in why and "1.2 m per step" in why
+    assert sim.info()["time_step_check"] == why
+    sim = Simulation(SUSPENDED, speed=60.0, dt=0.02, gap_projection=False)
     offset_lateral(sim, 0.003)
     sim.run(2.0, progress=False)
     assert sim.stopped and "dt = 0.02 s is too large" in sim.stopped
