@@ -155,9 +155,14 @@ def breakdown() -> None:
         T.wrap(s, "_a0_and_maps", "MuJoCo a0 (fwdActuation..Constraint) + M")
         T.wrap(response_mod, "constrained_hessian", "Hessian H (+ K^-1 M)")
         T.wrap(response_mod, "velocity_map", "Hessian H (+ K^-1 M)")
-        T.wrap(s, "_solve_system", "solve (4n x 4n) [fast: sparse Woodbury]")
-        if hasattr(s, "_solve_common_fast"):  # the common step's one-call solve
-            T.wrap(s, "_solve_common_fast", "solve (4n x 4n) [fast: sparse Woodbury]")
+        if hasattr(s, "_solve_model"):  # the solve's bound versions (layer/active_set.py)
+            T.wrap(s._solve_model, "system", "solve (4n x 4n) [fast: sparse Woodbury]")
+            if s._solve_model.common.__name__ == "solve_common_sparse":  # else via system
+                T.wrap(s._solve_model, "common", "solve (4n x 4n) [fast: sparse Woodbury]")
+        else:
+            T.wrap(s, "_solve_system", "solve (4n x 4n) [fast: sparse Woodbury]")
+            if hasattr(s, "_solve_common_fast"):  # the common step's one-call solve
+                T.wrap(s, "_solve_common_fast", "solve (4n x 4n) [fast: sparse Woodbury]")
         T.wrap(s, "_apply", "apply xfrc")
         T.wrap(mujoco, "mj_step1", "MuJoCo mj_step1")
         T.wrap(mujoco, "mj_step2", "MuJoCo mj_step2 [fast: mj_Euler]")

@@ -8,6 +8,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from wheelrail_mj.layer import active_set
 from wheelrail_mj.simulation import Simulation
 from wheelrail_mj.track import make_track
 
@@ -64,21 +65,22 @@ def test_sparse_solve_matches_dense(model: str) -> None:
     # MuJoCo's own a0 (mj_fwdConstraint) for both; the shortcut's own a0 is checked against
     # mj_step2 in test_euler_shortcut_matches_step2
     s.euler_shortcut = False
-    fast = s._solve_system_fast
+    sm = s._solve_model
+    assert sm.system is active_set.solve_system_sparse  # bound when the layer was built
     worst = [0.0, 0.0]
 
     def both(*a, **k):
-        s.sparse_solve = True
-        lam1, F1, x1 = fast(*a, **k)
+        lam1, F1, x1 = active_set.solve_system_sparse(*a, **k)
         mujoco.mj_fullM(sim.model, sim.data, s._Mbuf)  # the dense kernel's M
-        s.sparse_solve = False
-        lam2, F2, x2 = fast(*a, **k)
-        s.sparse_solve = True
+        lam2, F2, x2 = active_set.solve_system_dense(*a, **k)
         worst[0] = max(worst[0], np.abs(lam1 - lam2).max() / np.abs(lam2).max())
         worst[1] = max(worst[1], np.abs(F1 - F2).max() / max(np.abs(F2).max(), 1e-300))
         return lam1, F1, x1
 
-    s._solve_system_fast = both
+    # every system solve of the step (the common step's one-call solve_common is the same
+    # Woodbury solve, checked against this one in test_perf_solve_chain)
+    sm.system = both
+    sm.common = active_set.solve_common_system
     for _ in range(20):
         sim.step()
     assert worst[0] < 1e-9

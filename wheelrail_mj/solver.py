@@ -148,6 +148,7 @@ from wheelrail_mj import gap_projection as _gp
 from wheelrail_mj import geometry as _geometry_mod
 from wheelrail_mj import second_contact as _sc
 from wheelrail_mj.kernels.layout import O_ANGLE, O_NCAND, O_VALID
+from wheelrail_mj.layer import active_set as _active
 from wheelrail_mj.layer import contact_mode as _contact_mode
 from wheelrail_mj.layer import creep as _creep
 from wheelrail_mj.layer import events as _events
@@ -159,8 +160,11 @@ from wheelrail_mj.layer import records as _records
 from wheelrail_mj.layer import response as _response
 from wheelrail_mj.layer import rows as _rows
 from wheelrail_mj.layer import selection as _selection
-from wheelrail_mj.layer import solve as _solve
 from wheelrail_mj.layer import tread as _tread
+from wheelrail_mj.layer.active_set import (  # noqa: F401 - public here
+    LCP_MAX_SOLVES_PER_ROW,
+    LCP_SCREEN_SPEED,
+)
 from wheelrail_mj.layer.contact_mode import (  # noqa: F401 - public here
     CONTACT_SOLIMP,
     CONTACT_SOLREF_STEPS,
@@ -196,12 +200,6 @@ BAUMGARTE_BETA = 0.25
 # Forward speed below which creepages are regularised (m/s); the implicit creep then acts as a
 # stiff damper instead of dividing by a vanishing speed.
 SPEED_EPS = 0.05
-# Bound of the unilateral solve (WheelRailSolver._active_set): solves per candidate row.
-LCP_MAX_SOLVES_PER_ROW = 3
-# An inactive candidate row whose w = J v⁺ + β g / h at the current solution exceeds this [m/s]
-# gets no trial solve (WheelRailSolver._lcp_screen): 1 mm/s, against the 10–100 mm/s of a row
-# that has to close a 10–100 µm gap in a 1 ms step.
-LCP_SCREEN_SPEED = 1e-3
 # Arc-length step (m) of the central difference of the track roll (cant ramps, §1.2.2).
 FRAME_RATE_DS = 0.05
 # Creepages of the saturation secant ε at the mid-step velocity v_n = 1.5 v_{n−1/2} − 0.5
@@ -226,12 +224,6 @@ CREEP_THETA_GUARD = _jit.THETA_GUARD
 JUMP_CORRECTION_MAX_STIFFNESS = 2.0 * CREEP_THETA_GUARD
 _CREEP_THETA = {"trapezoidal": CREEP_THETA_MIN, "backward-euler": 1.0}
 
-_QUADRATIC = int(mujoco.mjtConstraintState.mjCNSTRSTATE_QUADRATIC)
-# λ₂ and active₂ of a step without second contacts (read-only: shared by every such step)
-_NO_SECOND_F = np.zeros(0)
-_NO_SECOND_F.setflags(write=False)
-_NO_SECOND_B = np.zeros(0, dtype=bool)
-_NO_SECOND_B.setflags(write=False)
 
 
 class DivergenceError(RuntimeError):
@@ -325,6 +317,8 @@ class WheelRailSolver:
     _two_point_common = True
 
     def __post_init__(self) -> None:
+        # the unilateral solve's arrays, settings and outputs (stage 8; filled by _setup_fast)
+        self._solve_model = _active.SolveModel()
         if self.options.normal not in ("equality", "contact"):
             raise ValueError(
                 f"normal={self.options.normal!r}: choose 'equality' or 'contact'"
@@ -419,6 +413,60 @@ class WheelRailSolver:
         self._bind_stages()
         self.reset()
 
+    # the unilateral solve's settings and outputs live in its model (layer/active_set.py)
+    @property
+    def sparse_solve(self) -> bool:
+        """The Woodbury solve over MuJoCo's sparse factor (False: the dense-H kernel, kept for
+        comparison); setting it rebinds the solve's versions."""
+        return self._solve_model.sparse_solve
+
+    @sparse_solve.setter
+    def sparse_solve(self, value: bool) -> None:
+        sm = self._solve_model
+        sm.sparse_solve = bool(value)
+        if sm.system is not None:
+            _active.bind(sm, self._fast)
+
+    @property
+    def euler_shortcut(self) -> bool:
+        return self._solve_model.euler_shortcut
+
+    @euler_shortcut.setter
+    def euler_shortcut(self, value: bool) -> None:
+        self._solve_model.euler_shortcut = bool(value)
+
+    @property
+    def _qacc_next(self) -> np.ndarray | None:
+        return self._solve_model.qacc_next
+
+    @_qacc_next.setter
+    def _qacc_next(self, value: np.ndarray | None) -> None:
+        self._solve_model.qacc_next = value
+
+    @property
+    def _solve_a0(self) -> bool:
+        return self._solve_model.solve_a0
+
+    @_solve_a0.setter
+    def _solve_a0(self, value: bool) -> None:
+        self._solve_model.solve_a0 = value
+
+    @property
+    def _theta_min(self) -> float:
+        return self._solve_model.theta_min
+
+    @_theta_min.setter
+    def _theta_min(self, value: float) -> None:
+        self._solve_model.theta_min = value
+
+    @property
+    def _creep_stiffness(self) -> np.ndarray:
+        return self._solve_model.creep_stiffness
+
+    @_creep_stiffness.setter
+    def _creep_stiffness(self, value: np.ndarray) -> None:
+        self._solve_model.creep_stiffness = value
+
     # ------------------------------------------------------------------ state
     def set_fast(self, fast: bool) -> None:
         """Switch between the compiled fast path and the straightforward numpy path (same
@@ -460,6 +508,7 @@ class WheelRailSolver:
         self._creep_stage = (_creep.creep_terms_compiled
                              if fast and self._creep_model.plan is not None
                              else _creep.creep_terms_numpy)
+        _active.bind(self._solve_model, fast)
 
     def set_creep_scheme(self, scheme: str) -> None:
         """Switch the creep rows' time discretisation: ``"trapezoidal"`` (default, second
@@ -1008,7 +1057,6 @@ class WheelRailSolver:
         self._creep_rows = np.arange(n, 4 * n, dtype=np.int64)  # J_t, spin rows in self._rows
         self._no_rate = np.full(4 * n, -1, dtype=np.int64)
         self._no_droll = np.full(n, np.nan)  # a float placeholder of the kernels' unused inputs
-        self._solve_idx: dict = {}  # engaged pattern -> the sparse solve's index arrays
         self._chains = _sp.body_chains(self._tree[1], self._tree[2], self._tree[3],
                                        self._tree[4])
         self._Mlayout = (np.asarray(m.M_rownnz, dtype=np.int64),
@@ -1018,6 +1066,12 @@ class WheelRailSolver:
                          np.asarray(m.dof_treeid, dtype=np.int64), int(m.ntree))
         self.carrier_body = self.carrier_body.astype(np.int64)
         self.wheel_body = self.wheel_body.astype(np.int64)
+        sm = self._solve_model
+        sm.n, sm.options, sm.carrier_body, sm.row_body = n, self.options, self.carrier_body, \
+            self._row_body
+        sm.rows, sm.creep_rows, sm.no_rate = self._rows, self._creep_rows, self._no_rate
+        sm.chains, sm.Mlayout = self._chains, self._Mlayout
+        sm.mj_sparse, sm.damping = self._sparse, self._damping
         # each row's dof chain (CSR) for the products rows · qvel of prepare_rows_kernel
         self._row_chains = _jit.row_chains(self._row_body, self._tree[1], self._tree[2],
                                            self._tree[3], self._tree[4])
@@ -1269,144 +1323,15 @@ class WheelRailSolver:
     def _solve_system(self, pre: StepFrame, a0, H, P, h: float, engaged: np.ndarray,
                       qvel: np.ndarray, fixed_normal: np.ndarray | None = None,
                       extra: tuple | None = None):
-        """Solve for λ (engaged wheels) and F of all wheels.
+        """Solve for λ (engaged wheels) and F of all wheels (stage 8, the version bound in
+        :mod:`wheelrail_mj.layer.active_set`).
 
         ``extra``: more normal rows held at h1 = 0 (the second contacts of two-point pairs):
         (J (m, nv), J_rate (m, nv), gap (m,) normal distance [m], body (m,) int) of the rows
         taking part. Returns (λ (n,), F (n,3), λ_extra (m,)).
         """
-        if self._fast:
-            return self._solve_system_fast(pre, a0, H, P, h, engaged, qvel, fixed_normal,
-                                           extra)
-        return _solve.solve_system_numpy(self.n, self.options, self._theta_min,
-                                         self._creep_stiffness, pre, a0, H, P, h, engaged,
-                                         qvel, fixed_normal, extra)
-
-    def _solve_indices(self, engaged: np.ndarray) -> tuple:
-        """The sparse solve's index arrays of an engaged pattern (its normal rows, the rows'
-        bodies, force-row and rate-row indices), made once per pattern (it rarely changes)."""
-        key = engaged.tobytes()
-        ix = self._solve_idx.get(key)
-        if ix is None:
-            if len(self._solve_idx) > 64:  # bounded: a run visits a handful of patterns
-                self._solve_idx.clear()
-            n = self.n
-            idx_n = np.flatnonzero(engaged)
-            ix = self._solve_idx[key] = (
-                idx_n, np.concatenate([self.carrier_body[idx_n], self._row_body[n: 4 * n]]),
-                np.concatenate([idx_n, self._creep_rows]),
-                np.concatenate([np.arange(idx_n.size), self._no_rate[idx_n.size:]]))
-        return ix
-
-    def _solve_system_fast(self, pre: StepFrame, a0, M, use_damping, h: float, engaged: np.ndarray,
-                           qvel: np.ndarray, fixed_normal: np.ndarray | None = None,
-                           extra: tuple | None = None):
-        """:meth:`_solve_system` as one compiled call (H assembled from MuJoCo's sparse rows)."""
-        n = self.n
-        d = self._data
-        Jn, Jc = pre.Jn, pre.Jc
-        nv = qvel.shape[0]
-        cont = engaged if fixed_normal is None else np.zeros(n, dtype=bool)
-        in_contact = engaged if fixed_normal is None else fixed_normal > 0
-        ix = self._solve_indices(cont)
-        idx_n = ix[0]
-        mx = 0 if extra is None else extra[2].size
-        kn = idx_n.size + mx
-        E = np.empty((n, 3, 3))
-        b_normal = np.empty(kn)
-        # E = ε C / V (zero off contact), b = −β g / h: one compiled call
-        _jit.solve_inputs_kernel(np.ascontiguousarray(in_contact), bool(self.options.creep),
-                                 pre.eps, pre.speed, pre.C, pre.cp.gap,
-                                 pre.cos_a, idx_n, _NO_GAP if extra is None else extra[2],
-                                 float(self.options.beta), float(h), E, b_normal)
-        nefc = d.nefc
-        if self.sparse_solve:
-            rownnz, rowadr, colind, dofpar, doftree, ntree = self._Mlayout
-            row_body = ix[1]
-            # the shortcut needs MuJoCo's whole response: only equality rows (no active set)
-            short = self.euler_shortcut and fixed_normal is None and d.nefc == d.ne
-            # rows by index into the (6n, nv) row buffer (no copies: linear in the train)
-            f_idx = ix[2]
-            f_src = self._rows
-            r_src = pre.Jn_rate
-            r_idx = self._no_rate if r_src is Jn else ix[3]
-            if r_src is not Jn:
-                r_src = np.ascontiguousarray(r_src[idx_n])
-            if mx:
-                # two-point pairs: their rows after the main normal rows (a copy of the
-                # buffer, only on the steps that have second contacts)
-                f_src = np.concatenate([self._rows, extra[0]])
-                f_idx = np.concatenate([idx_n, 6 * n + np.arange(mx), self._creep_rows])
-                row_body = np.concatenate([self.carrier_body[idx_n], extra[3],
-                                           self._row_body[n: 4 * n]])
-                if r_src is Jn and extra[1] is extra[0]:
-                    r_idx = np.full(kn + 3 * n, -1, dtype=np.int64)
-                else:
-                    base = r_src if r_src is not Jn else Jn[idx_n]
-                    r_src = np.ascontiguousarray(np.concatenate([base, extra[1]]))
-                    r_idx = np.concatenate([np.arange(kn), np.full(3 * n, -1)]).astype(np.int64)
-            sol, dq = _sp.solve_system_chain(
-                d.qLD, d.qLDiagInv, d.M, rownnz, rowadr, colind, dofpar, doftree, ntree,
-                nefc, self._sparse, d.efc_J_rownnz, d.efc_J_rowadr, d.efc_J_colind, d.efc_J,
-                d.efc_D, d.efc_state, _QUADRATIC, self._damping, bool(use_damping), float(h),
-                a0, qvel, f_src, f_idx, r_src, r_idx[: f_idx.size], row_body,
-                *self._chains, kn, b_normal, E,
-                bool(self.options.implicit_creep), pre.Jc_qvel, self._theta_min, short,
-                d.efc_force, self._solve_a0, d.qacc_smooth, d.efc_aref, self._creep_stiffness)
-            if self._solve_a0:
-                d.efc_state[:nefc] = _QUADRATIC
-            self._qacc_next = (dq if self._solve_a0 else a0 + dq) if short else None
-            lam = np.zeros(n)
-            lam[idx_n] = sol[: idx_n.size]
-            return lam, sol[kn:].reshape(n, 3), sol[idx_n.size: kn]
-        Jc2 = Jc.reshape(3 * n, nv)
-        Jx = np.zeros((0, nv)) if extra is None else extra[0]
-        Jxr = np.zeros((0, nv)) if extra is None else extra[1]
-        Jall = np.concatenate([Jn[idx_n], Jx, Jc2], axis=0)
-        Jrow = np.concatenate([pre.Jn_rate[idx_n], Jxr, Jc2], axis=0)
-        sol = _jit.solve_system_kernel(
-            M.copy(), nefc, self._sparse, d.efc_J_rownnz, d.efc_J_rowadr, d.efc_J_colind,
-            d.efc_J, d.efc_D, d.efc_state, _QUADRATIC, self._damping, bool(use_damping),
-            float(h), a0, qvel, Jall, Jrow, kn, b_normal, E,
-            bool(self.options.implicit_creep), pre.Jc_qvel, self._theta_min,
-            self._creep_stiffness)
-        lam = np.zeros(n)
-        lam[idx_n] = sol[: idx_n.size]
-        return lam, sol[kn:].reshape(n, 3), sol[idx_n.size: kn]
-
-    def _solve_common_fast(self, pre: StepFrame, a0, use_damping, h: float, act: np.ndarray):
-        """:meth:`_solve_system_fast` of the common step (main rows ``act`` only, no fixed
-        normal forces, no second contacts, the sparse solve) as one compiled call
-        (:func:`_solver_sparse.solve_common`). Returns (λ (n,), F (n, 3), whether a row of
-        ``act`` pulls)."""
-        n = self.n
-        d = self._data
-        ix = self._solve_indices(act)
-        idx_n, row_body, f_idx, r_idx = ix
-        Jn = pre.Jn
-        r_src = pre.Jn_rate
-        if r_src is Jn:
-            r_idx = self._no_rate
-        else:
-            r_src = np.ascontiguousarray(r_src[idx_n])
-        # the shortcut needs MuJoCo's whole response: only equality rows (no active set)
-        short = self.euler_shortcut and d.nefc == d.ne
-        rownnz, rowadr, colind, dofpar, doftree, ntree = self._Mlayout
-        lam = np.empty(n)
-        F = np.empty((n, 3))
-        opt = self.options
-        dq, negative = _sp.solve_common(
-            act, bool(opt.creep), pre.eps, pre.speed, pre.C, pre.cp.gap,
-            pre.cos_a, idx_n, float(opt.beta),
-            d.qLD, d.qLDiagInv, d.M, rownnz, rowadr, colind, dofpar, doftree, ntree,
-            d.nefc, self._sparse, d.efc_J_rownnz, d.efc_J_rowadr, d.efc_J_colind, d.efc_J,
-            d.efc_D, d.efc_state, _QUADRATIC, self._damping,
-            bool(use_damping), float(h), a0, pre.qvel, self._rows,
-            f_idx, r_src, r_idx[: f_idx.size], row_body, *self._chains,
-            bool(opt.implicit_creep), pre.Jc_qvel, self._theta_min, short, d.efc_force,
-            self._solve_a0, d.qacc_smooth, d.efc_aref, self._creep_stiffness, lam, F)
-        self._qacc_next = (dq if self._solve_a0 else a0 + dq) if short else None
-        return lam, F, negative
+        sm = self._solve_model
+        return sm.system(sm, self._data, pre, a0, H, P, h, engaged, qvel, fixed_normal, extra)
 
     def _inner_equality(self, m: mujoco.MjModel, d: mujoco.MjData) -> StepContact:
         h = m.opt.timestep
@@ -1511,133 +1436,14 @@ class WheelRailSolver:
     def _active_set(self, d: mujoco.MjData, pre: StepFrame, a0, H, P, h: float,
                     candidate: np.ndarray, sec: dict | None = None,
                     cand2: np.ndarray | None = None):
-        """The unilateral normal contact of (1.4): which candidate rows hold h1 = 0 this step.
-
-        The rows (main contacts, then the second contacts of two-point pairs) satisfy the LCP
-        λ ≥ 0, w = J v⁺ + β g / h ≥ 0, λ w = 0. Solved by principal pivoting with solves only
-        (no Delassus matrix is formed): start from the rows that carried last step, drop
-        every row with λ < 0 and re-solve; once all λ ≥ 0, test the inactive candidate rows
-        one at a time, least index first (Murty's rule): a row whose activation gives it
-        λ > 0 would have w < 0 inactive (for one row the two are equivalent: w = −S λ with
-        its Schur complement S > 0), so it joins and the loop goes on. Every solve either
-        drops rows or adds one that must carry; the loop is bounded by
-        :data:`LCP_MAX_SOLVES_PER_ROW` solves per row, after which the last solution with all
-        λ ≥ 0 is kept. A released wheel approaching its rail is a candidate
-        (:func:`wheelrail_mj.layer.selection.contact_candidates`): it lands at g = 0 in the
-        step its gap would close.
-
-        Returns (λ (n,), F (n, 3), active (n,) bool, λ₂ (m,), active₂ (m,) bool) (m: the
-        paired wheels of ``sec``); ``self._lift_lambda`` keeps each dropped main row's λ [N].
-        """
-        n = self.n
-        m2 = 0 if sec is None else sec["wheel"].size
-        gap = np.asarray(pre.cp.gap)
-        cand = candidate  # (not written below: the loop's sets are act, trial, tested)
-        act = candidate & (self.engaged | (gap <= 0))
-        if m2:
-            cand = np.concatenate([cand, cand2])
-            carried = self.second_prev[sec["wheel"]] > 0
-            act = np.concatenate([act, cand2 & (carried | (sec["gap"] <= 0))])
-        self._lift_lambda = np.zeros(n)
-        # the sparse Euler shortcut updates MuJoCo's efc_force in place: restore it per pass
-        f0 = self._efc_force0 = d.efc_force[: d.nefc].copy()
-        if m2 == 0 and not (cand & ~act).any():
-            # the common step: every candidate carried last step; done if all still push
-            if self._fast and self.sparse_solve:
-                lam, F, negative = self._solve_common_fast(pre, a0, P, h, act)
-            else:
-                lam, F, _ = self._solve_system(pre, a0, H, P, h, act, pre.qvel)
-                negative = (act & (lam < 0)).any()
-            if not negative:
-                return lam, F, act, _NO_SECOND_F, _NO_SECOND_B
-            d.efc_force[: d.nefc] = f0
-        elif m2 and self._two_point_common and not (cand & ~act).any():
-            # the two-point common step: every candidate row (main and second) carried last
-            # step. The loop below would solve this set once, find nothing pending and keep
-            # that solution: the same solve and test, without its bookkeeping (the loop runs
-            # from here where a row pulls)
-            extra = _selection.extra_rows(sec, act[n:])
-            lam, F, lx = self._solve_system(pre, a0, H, P, h, act[:n], pre.qvel,
-                                            extra=extra)
-            if not ((act[:n] & (lam < 0)).any() or (lx < 0).any()):
-                lam2 = np.zeros(m2)
-                lam2[act[n:]] = lx
-                return lam, F, act[:n], lam2, act[n:]
-            d.efc_force[: d.nefc] = f0
-        tested = np.zeros(n + m2, dtype=bool)
-        best = None
-        for _ in range(LCP_MAX_SOLVES_PER_ROW * (n + m2) + 2):
-            extra = None if m2 == 0 else _selection.extra_rows(sec, act[n:])
-            lam, F, lx = self._solve_system(pre, a0, H, P, h, act[:n], pre.qvel,
-                                            extra=extra)
-            lam_all = np.zeros(n + m2)
-            lam_all[:n] = lam
-            if m2:
-                lam_all[n:][act[n:]] = lx
-            neg = act & (lam_all < 0)
-            if neg.any():
-                self._lift_lambda[neg[:n]] = lam[neg[:n]]
-                act = act & ~neg
-                tested[:] = False
-                d.efc_force[: d.nefc] = f0
-                continue
-            best = (lam, F, lam_all[n:].copy(), act.copy(),
-                    None if self._qacc_next_or_none() is None else self._qacc_next.copy(),
-                    d.efc_force[: d.nefc].copy())
-            pending = np.flatnonzero(cand & ~act & ~tested)
-            if pending.size and self._qacc_next_or_none() is not None:
-                # screen by the solution's own velocity (the Euler shortcut knows its qacc):
-                # only rows whose w = J v⁺ + β g / h comes near 0 get a trial solve
-                screened = self._lcp_screen(pre, sec, pending, h)
-                tested[pending[screened]] = True
-                pending = pending[~screened]
-            if pending.size == 0:
-                break
-            i = pending[0]
-            trial = act.copy()
-            trial[i] = True
-            extra = None if m2 == 0 else _selection.extra_rows(sec, trial[n:])
-            d.efc_force[: d.nefc] = f0
-            lam_t, F_t, lx_t = self._solve_system(pre, a0, H, P, h, trial[:n], pre.qvel,
-                                                  extra=extra)
-            lam_i = lam_t[i] if i < n else lx_t[np.count_nonzero(trial[n: i])]
-            if lam_i > 0:
-                act = trial
-                tested[:] = False
-            else:
-                tested[i] = True
-            d.efc_force[: d.nefc] = f0
-        if best is None:  # no all-nonnegative set within the bound: every row released
-            act = np.zeros(n + m2, dtype=bool)
-            extra = None
-            lam, F, _ = self._solve_system(pre, a0, H, P, h, act[:n], pre.qvel)
-            best = (lam, F, np.zeros(m2), act, self._qacc_next_or_none(),
-                    d.efc_force[: d.nefc].copy())
-        lam, F, lam2, act, qn, ef = best
-        if hasattr(self, "_qacc_next"):
-            self._qacc_next = qn
-        d.efc_force[: d.nefc] = ef
-        return lam, F, act[:n], lam2, act[n:]
-
-    def _lcp_screen(self, pre: StepFrame, sec: dict | None, rows: np.ndarray, h: float
-                    ) -> np.ndarray:
-        """(k,) bool: inactive candidate rows (indices: main rows < n, then second rows) whose
-        w = J v⁺ + β g / h at the current solution's v⁺ ≈ v + h qacc is above
-        :data:`LCP_SCREEN_SPEED`: they stay inactive without a trial solve. (v⁺ leaves out the
-        integrator's implicit damping, O(h² D/M qacc) ≪ the margin for a railway vehicle's
-        suspension.)"""
-        n = self.n
-        v_plus = pre.qvel + h * self._qacc_next
-        gap = np.asarray(pre.cp.gap) * pre.cos_a
-        w = np.empty(rows.size)
-        main = rows < n
-        if main.any():
-            i = rows[main]
-            w[main] = pre.Jn_rate[i] @ v_plus + self.options.beta * gap[i] / h
-        if (~main).any():
-            j = rows[~main] - n
-            w[~main] = sec["J_rate"][j] @ v_plus + self.options.beta * sec["gap"][j] / h
-        return w > LCP_SCREEN_SPEED
+        """The unilateral normal contact of (1.4) (stage 8,
+        :func:`wheelrail_mj.layer.active_set.active_set`). Returns (λ (n,), F (n, 3), active
+        (n,) bool, λ₂ (m,), active₂ (m,) bool) (m: the paired wheels of ``sec``);
+        ``self._lift_lambda`` keeps each dropped main row's λ [N]."""
+        out, self._lift_lambda, self._efc_force0 = _active.active_set(
+            self._solve_model, d, pre, a0, H, P, h, candidate, self.engaged, self.second_prev,
+            self._two_point_common, sec, cand2)
+        return out
 
     def _qacc_next_or_none(self) -> np.ndarray | None:
         return getattr(self, "_qacc_next", None)
@@ -1800,7 +1606,6 @@ def armature_free_tolerance(m: mujoco.MjModel) -> float:
     return tol * free / mi
 
 
-_NO_GAP = np.zeros(0)  # no extra rows (solve_inputs_kernel)
 
 
 def _frame_geometry(f: StepFrame, cp: Any, R: np.ndarray, origin: np.ndarray,

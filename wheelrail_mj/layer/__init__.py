@@ -10,5 +10,6 @@
   :mod:`.rows` (point rows, the second contacts' rows), :mod:`.records` (the step's record),
   :mod:`.jump` (contact-jump correction), :mod:`.events` (lift, landing, derailment),
   :mod:`.contact_mode` (the contact normal mode's injection into MuJoCo), :mod:`.solve` (the
-  unilateral solve's linear system, readable version).
+  unilateral solve's linear system, readable version), :mod:`.active_set` (the unilateral
+  solve: the active set and the system's numpy, sparse and dense versions).
 """

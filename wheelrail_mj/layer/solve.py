@@ -1,9 +1,8 @@
 """The unilateral solve's linear system (stage 8, docs/architecture.md), readable version: λ of
 the normal rows held at h1 = 0 (1.4) by the velocity-level stabilisation, and the implicit
 creep forces F of Kalker's law (1.30) at the end-of-step velocity, through MuJoCo's response
-H (layer/response.py). The compiled version (the sparse Woodbury solve of ``_solver_sparse``)
-is ``WheelRailSolver._solve_system_fast``; the active set around both is
-``WheelRailSolver._active_set``.
+H (layer/response.py). The compiled versions (the sparse Woodbury solve of ``_solver_sparse``,
+the dense kernel) and the active set around all of them: :mod:`wheelrail_mj.layer.active_set`.
 
 Also the θ of the creep rows (:func:`creep_theta`): the weight of the end-of-step velocity,
 raised above θ_min on a creep mode stiffer than 2 CREEP_THETA_GUARD (solver's docstring,
