@@ -22,6 +22,7 @@ from wheelrail_mj import solver as solver_mod
 from wheelrail_mj import track as track_mod
 from wheelrail_mj.layer import flange as flange_mod
 from wheelrail_mj.layer import response as response_mod
+from wheelrail_mj.layer import rows as rows_mod
 from wheelrail_mj.simulation import Simulation
 
 MODELS = ["models/wheelset/wheelset_suspended.xml", "models/bas2000/bas2000.xml",
@@ -148,9 +149,10 @@ def breakdown() -> None:
             T.wrap(s._creep_model.fused, "creep_fused_kernel",
                    "mechanics (creep, Hertz, flange)")
         T.wrap(flange_mod, "flange_kernel", "mechanics (creep, Hertz, flange)")
-        T.wrap(s, "_point_rows_fast", "rows / Jacobians")
+        T.wrap(rows_mod, "point_rows_into", "rows / Jacobians")
         T.wrap(solver_jit, "prepare_rows_kernel", "rows / Jacobians")
-        T.wrap(s, "_jacobians", "rows / Jacobians")
+        T.wrap(rows_mod, "body_jacobians", "rows / Jacobians")
+        T.wrap(rows_mod, "point_rows", "rows / Jacobians")
         T.wrap(solver_mod, "point_rows", "rows / Jacobians")
         T.wrap(s, "_a0_and_maps", "MuJoCo a0 (fwdActuation..Constraint) + M")
         T.wrap(response_mod, "constrained_hessian", "Hessian H (+ K^-1 M)")

@@ -221,7 +221,7 @@ def world_rows_kernel(packed, R, origin, x_site, frame_R, Qw, Pw, Tw, Rw, cos_a,
     packed (n, N_OUT): the contact (local {IC} coordinates); R (n, 3, 3), origin (n, 3): {IC}.
     Writes Qw, Pw (n, 3) [m]; Tw, Rw (n, 3, 3) rows of {T}, {R} in world; cos_a (n,) = cos α
     of the rail slope; pt, dr (6n, 3): rows J_n (Q, R3), J_t and spin (Q, T1..T3), the forward
-    speed (G, R1) and the frame-rate row (G, IC1) of WheelRailSolver._prepare_fast.
+    speed (G, R1) and the frame-rate row (G, IC1) of layer.rows.main_rows_compiled.
     """
     n = packed.shape[0]
     for i in range(n):
@@ -280,7 +280,7 @@ def row_chains(row_body, body_dofadr, body_dofnum, body_parentid, dof_parentid):
 def prepare_rows_kernel(packed, R, origin, x_site, frame_R, cdof, subtree_com, body_rootid,
                         row_body, row_rot, qvel, qv, Qw, Pw, Tw, Rw, cos_a, pt, dr, rows, vel,
                         vel_mid, v_mat, omega, curv, chain_ptr, chain_dof):
-    """WheelRailSolver._prepare_fast's arithmetic in one call: :func:`world_rows_kernel`, the
+    """layer.rows.main_rows_compiled's arithmetic in one call: :func:`world_rows_kernel`, the
     6n rows of :func:`point_rows_kernel` (into the zero-off-chain buffer ``rows``), their
     products with qvel and with the extrapolated velocity qv for the first 5n rows (``vel``,
     ``vel_mid`` (5n,), over each row's dof chain ``chain_dof[chain_ptr[r]:chain_ptr[r + 1]]``

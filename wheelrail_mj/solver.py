@@ -410,6 +410,13 @@ class WheelRailSolver:
         self._second_rows_model = _rows.SecondRowsModel(
             carrier=self.carrier_body, wheel=self.wheel_body, site_ids=self.site_ids,
             tree=self._tree, scratch=self._no_droll, geo=None)
+        self._main_rows_model = _rows.MainRowsModel(
+            n=self.n, carrier=self.carrier_body, wheel=self.wheel_body, bodies=self._bodies,
+            carrier_slot=self._carrier_slot, wheel_slot=self._wheel_slot,
+            site_ids=self.site_ids, straight=self._straight, track=v.track, ds=FRAME_RATE_DS,
+            tree=self._tree, row_body=self._row_body, row_rot=self._row_rot,
+            row_pt=self._row_pt, row_dir=self._row_dir, rows=self._rows,
+            row_chains=self._row_chains, frame=self._step_frame)
         self._bind_stages()
         self.reset()
 
@@ -481,7 +488,7 @@ class WheelRailSolver:
         fast = self._fast
         # the packed geometry path where it applies (its buffers are made here, once)
         self._geometry = self._geometry_fast if fast and self._geo_ready() else self._geometry_numpy
-        self._rows_stage = self._prepare_fast if fast else self._prepare_reference
+        self._rows_stage = _rows.main_rows_compiled if fast else _rows.main_rows_numpy
         self._derail_events = (_events.derail_events_compiled if fast
                                else _events.derail_events_numpy)
         self._contact_forces = (_forces.contact_forces_compiled if fast
@@ -503,6 +510,7 @@ class WheelRailSolver:
         self._pairs_stage = _pairing.pairs_compiled if fast else _pairing.pairs_numpy
         self._pair_tail = _pairing.pair_tail_compiled if fast else _pairing.pair_tail_numpy
         self._second_rows_model.geo = self._flange_model.geo
+        self._main_rows_model.geo = self._flange_model.geo
         self._tread_model.geo = self._flange_model.geo
         self._second_rows_stage = _rows.second_rows_compiled if fast else _rows.second_rows_numpy
         self._creep_stage = (_creep.creep_terms_compiled
@@ -832,10 +840,8 @@ class WheelRailSolver:
 
     @staticmethod
     def _to_world_vec(R: np.ndarray, v_loc: np.ndarray) -> np.ndarray:
-        """Local {IC} components (…,3) → world: v_w = Rᵀ v (R rows = IC axes in world)."""
-        if v_loc.ndim == 2:
-            return np.einsum("nj,nji->ni", v_loc, R)
-        return np.einsum("nkj,nji->nki", v_loc, R)
+        """Local {IC} components (…,3) → world (:func:`wheelrail_mj.layer.rows.to_world`)."""
+        return _rows.to_world(R, v_loc)
 
     # ------------------------------------------------------------------ the step
     def step(self, m: mujoco.MjModel, d: mujoco.MjData, velocity_hook: Any = None
@@ -998,12 +1004,7 @@ class WheelRailSolver:
         return np.asarray(cp.gap), Jn[:, 0, :]
 
     def _jacobians(self, m: mujoco.MjModel, d: mujoco.MjData):
-        nb = len(self._bodies)
-        jp = np.zeros((nb, 3, m.nv))
-        jr = np.zeros((nb, 3, m.nv))
-        for k, b in enumerate(self._bodies):  # one C call per distinct body
-            mujoco.mj_jacBodyCom(m, d, jp[k], jr[k], int(b))
-        return jp, jr
+        return _rows.body_jacobians(m, d, self._bodies)
 
     def _setup_fast(self, m: mujoco.MjModel) -> None:
         """Preallocated buffers and model constants of the fast path."""
@@ -1111,188 +1112,18 @@ class WheelRailSolver:
         return plan
 
     def _point_rows_fast(self, d: mujoco.MjData, body, point, dirs, rot, out) -> np.ndarray:
-        rootid, dofadr, dofnum, parentid, dofpar = self._tree
-        # out is one of the solver's zero-initialised row buffers with fixed row bodies: only
-        # the chains are written (clear=False), the rest stays zero
-        _rows.point_rows_kernel(d.cdof, d.subtree_com, rootid, dofadr, dofnum, parentid, dofpar,
-                               body, point, dirs, rot, out, False)
-        return out
+        return _rows.point_rows_into(self._main_rows_model, d, body, point, dirs, rot, out)
 
     def _prepare(self, m: mujoco.MjModel, d: mujoco.MjData) -> StepFrame:
         """Geometry, rows, explicit creepages and creep coefficients of all wheels (stages 1–5)
         into the step frame; each stage's version bound in :meth:`_bind_stages`."""
-        self._droll: np.ndarray | None = None  # dφ/ds at each wheel (n,), set where evaluated
         cp, R, origin, x_loc, RG_loc = self._geometry(d)
-        return self._rows_stage(m, d, cp, R, origin, x_loc, RG_loc)
-
-    def _prepare_reference(self, m: mujoco.MjModel, d: mujoco.MjData, cp, R, origin, x_loc,
-                           RG_loc) -> StepFrame:
-        """The rows (stage 4) by the readable functions (``mj_jacBodyCom`` per body)."""
-        Qw = origin + self._to_world_vec(R, np.asarray(cp.Q))
-        Pw = origin + self._to_world_vec(R, np.asarray(cp.P))
-        Tw = self._to_world_vec(R, np.asarray(cp.T))
-        nw = self._to_world_vec(R, np.asarray(cp.R)[:, 2, :])
-        R1w = self._to_world_vec(R, np.asarray(cp.R)[:, 0, :])
-        jp, jr = self._jacobians(m, d)
-        xipos = np.asarray(d.xipos)
-        rc = Qw - xipos[self.carrier_body]
-        rw = Qw - xipos[self.wheel_body]
-        jpc, jrc = jp[self._carrier_slot], jr[self._carrier_slot]
-        jpw, jrw = jp[self._wheel_slot], jr[self._wheel_slot]
-        Jn = point_rows(jpc, jrc, rc, nw[:, None, :])[:, 0, :]  # (n, nv) 1.14–1.15
-        cos_a = 1.0 / np.sqrt(1.0 + np.asarray(cp.tan_alpha) ** 2)
-        Jn_rate = Jn
-        if not self._straight:
-            Jn_rate = Jn + self._frame_rate_rows(m, d, cp, jpc, jrc, xipos, cos_a)
-        Jt = point_rows(jpw, jrw, rw, Tw[:, :2, :])  # (n, 2, nv) 1.27–1.28
-        Jsp = np.einsum("nj,njv->nv", Tw[:, 2, :], jrw)  # (n, nv) 1.29
-        Jc = np.concatenate([Jt, Jsp[:, None, :]], axis=1)  # (n, 3, nv)
-        qvel = np.asarray(d.qvel)
-        # forward speed of the wheel centre G (frozen point), along the rail R1 (1.27)
-        x_site = np.asarray(d.site_xpos)[self.site_ids]
-        # creepages for the saturation secant at the mid-step velocity (module docstring)
-        qv = self._mid_velocity(qvel)
-        vG = point_rows(jpc, jrc, x_site - xipos[self.carrier_body], R1w[:, None, :])[:, 0] @ qv
-        vQ = np.einsum("nkv,v->nk", Jt, qv)
-        omega3 = Jsp @ qv
-        out = self._step_frame
-        _frame_geometry(out, cp, R, origin, x_loc, RG_loc, Qw, Pw, Tw, nw)
-        out.Jn, out.Jn_rate, out.cos_a, out.Jc, out.qvel, out.Jc_qvel = (
-            Jn, Jn_rate, cos_a, Jc, qvel, None)
-        out.rc, out.rw, out.jpc, out.jrc, out.jpw, out.jrw = rc, rw, jpc, jrc, jpw, jrw
-        out.vQ_mid, out.omega3_mid, out.vG_mid, out.creep_world = vQ, omega3, vG, None
+        # dφ/ds at each wheel (n,), None where not evaluated
+        out, self._droll = self._rows_stage(self._main_rows_model, m, d, cp, R, origin, x_loc,
+                                            RG_loc, self._mid_velocity, self.s_hint,
+                                            self._frame_R, self._packed_now)
         self._creep_stage(self._creep_model, out, self.normal_prev)
         return out
-
-    def _prepare_fast(self, m, d, cp, R, origin, x_loc, RG_loc):
-        """:meth:`_prepare` with all rows from one compiled call (:mod:`_solver_jit`)."""
-        n = self.n
-        g = self._geo if self._geo_ready() else None
-        if g is None:
-            return self._prepare_fast_numpy(m, d, cp, R, origin, x_loc, RG_loc)
-        Qw = np.empty((n, 3))
-        Pw = np.empty((n, 3))
-        Tw = np.empty((n, 3, 3))
-        Rw = np.empty((n, 3, 3))
-        cos_a = np.empty(n)
-        now = self._packed_now  # (ContactPoint, its packed rows) of this step's search
-        if now is None or now[0] is not cp:
-            return self._prepare_fast_numpy(m, d, cp, R, origin, x_loc, RG_loc)
-        packed = now[1]
-        qvel = d.qvel.copy()
-        qv = self._mid_velocity(qvel)
-        vel = np.empty(5 * n)
-        vel_mid = np.empty(5 * n)
-        v_mat = np.empty((n, 3))
-        omega = np.empty((n, 3))
-        curv = np.empty((3, n))
-        # x_site: the wheel centres G gathered by _geometry_fast this step
-        _jit.prepare_rows_kernel(packed, R, origin, g.x_site, self._frame_R, d.cdof,
-                                 d.subtree_com, self._tree[0], self._row_body, self._row_rot,
-                                 qvel, qv, Qw, Pw, Tw, Rw, cos_a, self._row_pt, self._row_dir,
-                                 self._rows, vel, vel_mid, v_mat, omega, curv,
-                                 *self._row_chains)
-        nw = Rw[:, 2]
-        rows = self._rows
-        Jn = rows[:n]
-        Jc = rows[n: 4 * n].reshape(n, 3, -1)
-        Jn_rate = Jn
-        if not (self._straight or g.const_roll):
-            s2, roll2 = g.s2, g.roll2
-            s = self.s_hint
-            np.add(s, FRAME_RATE_DS, out=s2[:n])
-            np.subtract(s, FRAME_RATE_DS, out=s2[n:])
-            if not self.vehicle.track.alignment.roll_into(s2, roll2):
-                roll2[:] = self.vehicle.track.alignment.roll_at(s2)
-            droll = (roll2[:n] - roll2[n:]) / (2 * FRAME_RATE_DS)
-            self._droll = droll
-            if droll.any():
-                Q_loc = cp.Q
-                dh_ds = -droll * (Q_loc[:, 1] + cp.tan_alpha * Q_loc[:, 2])
-                Jn_rate = Jn + (dh_ds * cos_a)[:, None] * rows[5 * n:]
-        # (the lever arms Q − xipos are formed in apply_contact_kernel)
-        out = self._step_frame
-        _frame_geometry(out, cp, R, origin, x_loc, RG_loc, Qw, Pw, Tw, nw)
-        out.Jn, out.Jn_rate, out.cos_a, out.Jc, out.qvel, out.Jc_qvel = (
-            Jn, Jn_rate, cos_a, Jc, qvel, vel[n: 4 * n])
-        out.rc = out.rw = out.jpc = out.jrc = out.jpw = out.jrw = None
-        vc = vel_mid[n: 4 * n].reshape(n, 3)
-        out.vQ_mid, out.omega3_mid, out.vG_mid = vc[:, :2], vc[:, 2], vel_mid[4 * n:]
-        out.creep_world = (v_mat, omega, curv)
-        self._creep_stage(self._creep_model, out, self.normal_prev)
-        return out
-
-    def _prepare_fast_numpy(self, m, d, cp, R, origin, x_loc, RG_loc):
-        """:meth:`_prepare_fast` where the packed geometry path does not apply (a custom
-        geometry or the numpy backend)."""
-        n = self.n
-        Q_loc = np.asarray(cp.Q)
-        Rr = np.asarray(cp.R)
-        Qw = origin + self._to_world_vec(R, Q_loc)
-        Pw = origin + self._to_world_vec(R, np.asarray(cp.P))
-        Tw = self._to_world_vec(R, np.asarray(cp.T))
-        Rw = self._to_world_vec(R, Rr)  # rows R1, R2, R3 of {R}, world
-        nw = Rw[:, 2]
-        xipos = d.xipos
-        x_site = d.site_xpos[self.site_ids]
-        pt, dr = self._row_pt, self._row_dir
-        pt[:n] = Qw
-        pt[n: 4 * n] = np.repeat(Qw, 3, axis=0)
-        pt[4 * n:] = np.concatenate([x_site, x_site])
-        dr[:n] = nw
-        dr[n: 4 * n] = Tw.reshape(3 * n, 3)
-        dr[4 * n: 5 * n] = Rw[:, 0]
-        dr[5 * n:] = self._frame_R[:, 0, :]
-        rows = self._point_rows_fast(d, self._row_body, pt, dr, self._row_rot, self._rows)
-        qvel = d.qvel.copy()
-        Jn = rows[:n]
-        Jc = rows[n: 4 * n].reshape(n, 3, -1)
-        cos_a = 1.0 / np.sqrt(1.0 + np.asarray(cp.tan_alpha) ** 2)
-        vel = rows[: 5 * n] @ qvel
-        Jn_rate = Jn
-        if not self._straight:
-            s = np.asarray(self.s_hint)
-            ds = FRAME_RATE_DS
-            roll = self.vehicle.track.alignment.roll_at(np.concatenate([s + ds, s - ds]))
-            droll = (roll[:n] - roll[n:]) / (2 * ds)
-            self._droll = droll
-            if np.any(droll):
-                dh_ds = -droll * (Q_loc[:, 1] + np.asarray(cp.tan_alpha) * Q_loc[:, 2])
-                Jn_rate = Jn + (dh_ds * cos_a)[:, None] * rows[5 * n:]
-        qv = self._mid_velocity(qvel)
-        vel_mid = vel if qv is qvel else rows[: 5 * n] @ qv
-        vc = vel_mid[n: 4 * n].reshape(n, 3)
-        out = self._step_frame
-        _frame_geometry(out, cp, R, origin, x_loc, RG_loc, Qw, Pw, Tw, nw)
-        out.Jn, out.Jn_rate, out.cos_a, out.Jc, out.qvel, out.Jc_qvel = (
-            Jn, Jn_rate, cos_a, Jc, qvel, vel[n: 4 * n])
-        out.rc, out.rw = Qw - xipos[self.carrier_body], Qw - xipos[self.wheel_body]
-        out.jpc = out.jrc = out.jpw = out.jrw = None
-        out.vQ_mid, out.omega3_mid, out.vG_mid = vc[:, :2], vc[:, 2], vel_mid[4 * n:]
-        out.creep_world = None
-        self._creep_stage(self._creep_model, out, self.normal_prev)
-        return out
-
-    def _frame_rate_rows(self, m, d, cp, jpc, jrc, xipos, cos_a) -> np.ndarray:
-        """The part of the gap rate that comes from the local track frame following the wheel
-        (§1.2.2): moving forward by ds rolls {IC} by φ'(s) ds on a cant ramp, which changes the
-        local coordinates of Q by φ' (0, u3, −u2) ds and h1 by −φ' (u2 + tan α u3) ds. Its row,
-        (∂h1/∂s) cos α · IC1ᵀ J_G, joins J_n in the velocity constraint (the force stays along
-        the rail normal). Zero on straight track and constant-cant curves."""
-        s = np.asarray(self.s_hint)
-        ds = FRAME_RATE_DS
-        _, _, _, roll = self.vehicle.track.centreline(np.concatenate([s + ds, s - ds]))
-        n = s.size
-        droll = (roll[:n] - roll[n:]) / (2 * ds)
-        self._droll = droll
-        if not np.any(droll):
-            return 0.0
-        u = np.asarray(cp.Q)  # local coordinates relative to C
-        dh_ds = -droll * (u[:, 1] + np.asarray(cp.tan_alpha) * u[:, 2])
-        x_site = np.asarray(d.site_xpos)[self.site_ids]
-        t1 = self._frame_R[:, 0, :]
-        Js = point_rows(jpc, jrc, x_site - xipos[self.carrier_body], t1[:, None, :])[:, 0, :]
-        return (dh_ds * cos_a)[:, None] * Js
 
     def _velocity_map_used(self, m: mujoco.MjModel) -> bool:
         """:func:`velocity_map_used`, cached on what it reads (integrator, disable flags,
@@ -1606,14 +1437,6 @@ def armature_free_tolerance(m: mujoco.MjModel) -> float:
     return tol * free / mi
 
 
-
-
-def _frame_geometry(f: StepFrame, cp: Any, R: np.ndarray, origin: np.ndarray,
-                    x_loc: np.ndarray, RG_loc: np.ndarray, Qw: np.ndarray, Pw: np.ndarray,
-                    Tw: np.ndarray, nw: np.ndarray) -> None:
-    """The step frame's track-frame and contact-point fields."""
-    f.cp, f.R, f.origin, f.x_loc, f.RG_loc = cp, R, origin, x_loc, RG_loc
-    f.Qw, f.Pw, f.Tw, f.nw = Qw, Pw, Tw, nw
 
 
 def _extrapolated_hint(s: np.ndarray, s_prev: np.ndarray | None) -> np.ndarray:

@@ -1,10 +1,14 @@
 """Jacobian rows of points fixed to bodies (seed (1.12)-(1.15), stage 4 of docs/architecture.md):
 :func:`point_rows` (numpy, from MuJoCo's body Jacobians) and :func:`point_rows_kernel`
 (compiled, from ``cdof`` along the dof chains) that the constraint rows, the flange velocities
-and the second contacts' rows use; and the second contacts' normal rows,
-:func:`second_rows_numpy` / :func:`second_rows_compiled` (one signature, chosen once by the
-layer; the compiled one where this step's second contacts were evaluated on the packed
-geometry, else the numpy one).
+and the second contacts' rows use; the main rows of every wheel (J_n of the frozen wheel at
+Q, the creep rows (1.27)–(1.29) of the material wheel, the cant ramp's frame-rate row and the
+mid-step velocities of the creepages, into the step frame): :func:`main_rows_numpy`,
+:func:`main_rows_compiled` (:func:`main_rows_numpy_compiled_rows` where the packed geometry
+does not apply); and the second contacts' normal rows, :func:`second_rows_numpy` /
+:func:`second_rows_compiled`. Each pair has one signature, chosen once by the layer (the
+compiled one where this step's contacts were evaluated on the packed geometry, else the numpy
+one).
 """
 
 from __future__ import annotations
@@ -235,3 +239,269 @@ def second_rows_kernel(fp, idx, R, origin, carrier, wheel, x_site, frame_R, cdof
                 acc += rows[m + 3 * k + a, j] * qvel[j]
             v_mat[k, a] = acc
     return any_rate
+
+
+# ------------------------------------------------------------------ the main rows (stage 4)
+def to_world(R: np.ndarray, v_loc: np.ndarray) -> np.ndarray:
+    """Local {IC} components (…,3) → world: v_w = Rᵀ v (R rows = IC axes in world)."""
+    if v_loc.ndim == 2:
+        return np.einsum("nj,nji->ni", v_loc, R)
+    return np.einsum("nkj,nji->nki", v_loc, R)
+
+
+def body_jacobians(m: Any, d: Any, bodies: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """MuJoCo's body Jacobians at the centres of mass (nb, 3, nv) ×2 of ``bodies``, one
+    ``mj_jacBodyCom`` per distinct body."""
+    import mujoco
+
+    nb = len(bodies)
+    jp = np.zeros((nb, 3, m.nv))
+    jr = np.zeros((nb, 3, m.nv))
+    for k, b in enumerate(bodies):  # one C call per distinct body
+        mujoco.mj_jacBodyCom(m, d, jp[k], jr[k], int(b))
+    return jp, jr
+
+
+def frame_geometry(f: Any, cp: Any, R: np.ndarray, origin: np.ndarray, x_loc: np.ndarray,
+                   RG_loc: np.ndarray, Qw: np.ndarray, Pw: np.ndarray, Tw: np.ndarray,
+                   nw: np.ndarray) -> None:
+    """The step frame's track-frame and contact-point fields."""
+    f.cp, f.R, f.origin, f.x_loc, f.RG_loc = cp, R, origin, x_loc, RG_loc
+    f.Qw, f.Pw, f.Tw, f.nw = Qw, Pw, Tw, nw
+
+
+@dataclass
+class MainRowsModel:
+    """What the main rows need of the layer (fixed per layer): ``n`` wheels; ``carrier``,
+    ``wheel`` (n,) body ids, ``bodies`` their distinct ids (sorted), ``carrier_slot``,
+    ``wheel_slot`` (n,) their places in ``bodies``; ``site_ids`` (n,) the wheel sites (G);
+    ``straight`` whether the track is straight at the origin (no frame-rate row); ``track``
+    the vehicle's track; ``ds`` [m] the arc-length step of the roll rate's central difference;
+    ``tree`` (body_rootid, body_dofadr, body_dofnum, body_parentid, dof_parentid); the compiled
+    rows' buffers (6n rows: normal, 3 creep, G along R1, G along IC1): ``row_body``,
+    ``row_rot``, ``row_pt``, ``row_dir``, ``rows`` (6n, nv) zero off the chains, and
+    ``row_chains`` (CSR dof chains of the rows); ``frame`` the layer's step frame; ``geo`` the
+    packed geometry (None where it does not apply; set where the versions are chosen)."""
+
+    n: int
+    carrier: np.ndarray
+    wheel: np.ndarray
+    bodies: np.ndarray
+    carrier_slot: np.ndarray
+    wheel_slot: np.ndarray
+    site_ids: np.ndarray
+    straight: bool
+    track: Any
+    ds: float
+    tree: tuple
+    row_body: np.ndarray
+    row_rot: np.ndarray
+    row_pt: np.ndarray
+    row_dir: np.ndarray
+    rows: np.ndarray
+    row_chains: tuple
+    frame: Any
+    geo: Any = None
+
+
+def frame_rate_rows(rm: MainRowsModel, d: Any, cp: Any, jpc: np.ndarray, jrc: np.ndarray,
+                    xipos: np.ndarray, cos_a: np.ndarray, s_hint: np.ndarray,
+                    frame_R: np.ndarray) -> tuple:
+    """The part of the gap rate that comes from the local track frame following the wheel
+    (§1.2.2): moving forward by ds rolls {IC} by φ'(s) ds on a cant ramp, which changes the
+    local coordinates of Q by φ' (0, u3, −u2) ds and h1 by −φ' (u2 + tan α u3) ds. Its row,
+    (∂h1/∂s) cos α · IC1ᵀ J_G, joins J_n in the velocity constraint (the force stays along
+    the rail normal). Zero on straight track and constant-cant curves. Returns (the rows
+    (n, nv) or 0.0, dφ/ds (n,))."""
+    s = np.asarray(s_hint)
+    ds = rm.ds
+    _, _, _, roll = rm.track.centreline(np.concatenate([s + ds, s - ds]))
+    n = s.size
+    droll = (roll[:n] - roll[n:]) / (2 * ds)
+    if not np.any(droll):
+        return 0.0, droll
+    u = np.asarray(cp.Q)  # local coordinates relative to C
+    dh_ds = -droll * (u[:, 1] + np.asarray(cp.tan_alpha) * u[:, 2])
+    x_site = np.asarray(d.site_xpos)[rm.site_ids]
+    t1 = frame_R[:, 0, :]
+    Js = point_rows(jpc, jrc, x_site - xipos[rm.carrier], t1[:, None, :])[:, 0, :]
+    return (dh_ds * cos_a)[:, None] * Js, droll
+
+
+def main_rows_numpy(rm: MainRowsModel, m: Any, d: Any, cp: Any, R: np.ndarray,
+                    origin: np.ndarray, x_loc: np.ndarray, RG_loc: np.ndarray, mid: Any,
+                    s_hint: np.ndarray, frame_R: np.ndarray, packed_now: Any) -> tuple:
+    """The main rows (1.12)–(1.15), (1.27)–(1.29) by the readable functions
+    (``mj_jacBodyCom`` per body) into the step frame ``rm.frame``: J_n of the frozen wheel at
+    Q, the creep rows of the material wheel, the cant ramp's frame-rate row, the mid-step
+    velocities of the creepages. ``mid(qvel)``: the mid-step velocity of the saturation
+    secant; ``s_hint`` (n,) [m] the wheels' track abscissae, ``frame_R`` (n, 3, 3) their {IC};
+    ``packed_now``: unused here (the compiled version's). Returns (the frame, dφ/ds (n,) or
+    None)."""
+    Qw = origin + to_world(R, np.asarray(cp.Q))
+    Pw = origin + to_world(R, np.asarray(cp.P))
+    Tw = to_world(R, np.asarray(cp.T))
+    nw = to_world(R, np.asarray(cp.R)[:, 2, :])
+    R1w = to_world(R, np.asarray(cp.R)[:, 0, :])
+    jp, jr = body_jacobians(m, d, rm.bodies)
+    xipos = np.asarray(d.xipos)
+    rc = Qw - xipos[rm.carrier]
+    rw = Qw - xipos[rm.wheel]
+    jpc, jrc = jp[rm.carrier_slot], jr[rm.carrier_slot]
+    jpw, jrw = jp[rm.wheel_slot], jr[rm.wheel_slot]
+    Jn = point_rows(jpc, jrc, rc, nw[:, None, :])[:, 0, :]  # (n, nv) 1.14–1.15
+    cos_a = 1.0 / np.sqrt(1.0 + np.asarray(cp.tan_alpha) ** 2)
+    Jn_rate = Jn
+    droll = None
+    if not rm.straight:
+        rate, droll = frame_rate_rows(rm, d, cp, jpc, jrc, xipos, cos_a, s_hint, frame_R)
+        Jn_rate = Jn + rate
+    Jt = point_rows(jpw, jrw, rw, Tw[:, :2, :])  # (n, 2, nv) 1.27–1.28
+    Jsp = np.einsum("nj,njv->nv", Tw[:, 2, :], jrw)  # (n, nv) 1.29
+    Jc = np.concatenate([Jt, Jsp[:, None, :]], axis=1)  # (n, 3, nv)
+    qvel = np.asarray(d.qvel)
+    # forward speed of the wheel centre G (frozen point), along the rail R1 (1.27)
+    x_site = np.asarray(d.site_xpos)[rm.site_ids]
+    # creepages for the saturation secant at the mid-step velocity (solver's docstring)
+    qv = mid(qvel)
+    vG = point_rows(jpc, jrc, x_site - xipos[rm.carrier], R1w[:, None, :])[:, 0] @ qv
+    vQ = np.einsum("nkv,v->nk", Jt, qv)
+    omega3 = Jsp @ qv
+    out = rm.frame
+    frame_geometry(out, cp, R, origin, x_loc, RG_loc, Qw, Pw, Tw, nw)
+    out.Jn, out.Jn_rate, out.cos_a, out.Jc, out.qvel, out.Jc_qvel = (
+        Jn, Jn_rate, cos_a, Jc, qvel, None)
+    out.rc, out.rw, out.jpc, out.jrc, out.jpw, out.jrw = rc, rw, jpc, jrc, jpw, jrw
+    out.vQ_mid, out.omega3_mid, out.vG_mid, out.creep_world = vQ, omega3, vG, None
+    return out, droll
+
+
+def point_rows_into(rm: MainRowsModel, d: Any, body, point, dirs, rot, out) -> np.ndarray:
+    """:func:`point_rows_kernel` into one of the layer's zero-initialised row buffers with
+    fixed row bodies: only the chains are written (clear=False), the rest stays zero."""
+    rootid, dofadr, dofnum, parentid, dofpar = rm.tree
+    point_rows_kernel(d.cdof, d.subtree_com, rootid, dofadr, dofnum, parentid, dofpar,
+                      body, point, dirs, rot, out, False)
+    return out
+
+
+def main_rows_compiled(rm: MainRowsModel, m: Any, d: Any, cp: Any, R: np.ndarray,
+                       origin: np.ndarray, x_loc: np.ndarray, RG_loc: np.ndarray, mid: Any,
+                       s_hint: np.ndarray, frame_R: np.ndarray, packed_now: Any) -> tuple:
+    """:func:`main_rows_numpy` with all rows from one compiled call
+    (``_solver_jit.prepare_rows_kernel``) on this step's packed contact rows (``packed_now``:
+    (ContactPoints, packed rows) of the search, on ``rm.geo``); where that path does not
+    apply, :func:`main_rows_numpy_compiled_rows`."""
+    from wheelrail_mj import _solver_jit as sj
+
+    n = rm.n
+    g = rm.geo
+    if g is None:
+        return main_rows_numpy_compiled_rows(rm, m, d, cp, R, origin, x_loc, RG_loc, mid,
+                                             s_hint, frame_R, packed_now)
+    Qw = np.empty((n, 3))
+    Pw = np.empty((n, 3))
+    Tw = np.empty((n, 3, 3))
+    Rw = np.empty((n, 3, 3))
+    cos_a = np.empty(n)
+    now = packed_now  # (ContactPoint, its packed rows) of this step's search
+    if now is None or now[0] is not cp:
+        return main_rows_numpy_compiled_rows(rm, m, d, cp, R, origin, x_loc, RG_loc, mid,
+                                             s_hint, frame_R, packed_now)
+    packed = now[1]
+    qvel = d.qvel.copy()
+    qv = mid(qvel)
+    vel = np.empty(5 * n)
+    vel_mid = np.empty(5 * n)
+    v_mat = np.empty((n, 3))
+    omega = np.empty((n, 3))
+    curv = np.empty((3, n))
+    # x_site: the wheel centres G gathered by the packed contact search this step
+    sj.prepare_rows_kernel(packed, R, origin, g.x_site, frame_R, d.cdof,
+                           d.subtree_com, rm.tree[0], rm.row_body, rm.row_rot,
+                           qvel, qv, Qw, Pw, Tw, Rw, cos_a, rm.row_pt, rm.row_dir,
+                           rm.rows, vel, vel_mid, v_mat, omega, curv,
+                           *rm.row_chains)
+    nw = Rw[:, 2]
+    rows = rm.rows
+    Jn = rows[:n]
+    Jc = rows[n: 4 * n].reshape(n, 3, -1)
+    Jn_rate = Jn
+    droll = None
+    if not (rm.straight or g.const_roll):
+        s2, roll2 = g.s2, g.roll2
+        s = s_hint
+        np.add(s, rm.ds, out=s2[:n])
+        np.subtract(s, rm.ds, out=s2[n:])
+        if not rm.track.alignment.roll_into(s2, roll2):
+            roll2[:] = rm.track.alignment.roll_at(s2)
+        droll = (roll2[:n] - roll2[n:]) / (2 * rm.ds)
+        if droll.any():
+            Q_loc = cp.Q
+            dh_ds = -droll * (Q_loc[:, 1] + cp.tan_alpha * Q_loc[:, 2])
+            Jn_rate = Jn + (dh_ds * cos_a)[:, None] * rows[5 * n:]
+    # (the lever arms Q − xipos are formed in apply_contact_kernel)
+    out = rm.frame
+    frame_geometry(out, cp, R, origin, x_loc, RG_loc, Qw, Pw, Tw, nw)
+    out.Jn, out.Jn_rate, out.cos_a, out.Jc, out.qvel, out.Jc_qvel = (
+        Jn, Jn_rate, cos_a, Jc, qvel, vel[n: 4 * n])
+    out.rc = out.rw = out.jpc = out.jrc = out.jpw = out.jrw = None
+    vc = vel_mid[n: 4 * n].reshape(n, 3)
+    out.vQ_mid, out.omega3_mid, out.vG_mid = vc[:, :2], vc[:, 2], vel_mid[4 * n:]
+    out.creep_world = (v_mat, omega, curv)
+    return out, droll
+
+
+def main_rows_numpy_compiled_rows(rm: MainRowsModel, m: Any, d: Any, cp: Any, R: np.ndarray,
+                                  origin: np.ndarray, x_loc: np.ndarray, RG_loc: np.ndarray,
+                                  mid: Any, s_hint: np.ndarray, frame_R: np.ndarray,
+                                  packed_now: Any) -> tuple:
+    """:func:`main_rows_compiled` where the packed geometry path does not apply (a custom
+    geometry or the numpy backend): the world vectors in numpy, the rows by
+    :func:`point_rows_kernel`."""
+    n = rm.n
+    Q_loc = np.asarray(cp.Q)
+    Rr = np.asarray(cp.R)
+    Qw = origin + to_world(R, Q_loc)
+    Pw = origin + to_world(R, np.asarray(cp.P))
+    Tw = to_world(R, np.asarray(cp.T))
+    Rw = to_world(R, Rr)  # rows R1, R2, R3 of {R}, world
+    nw = Rw[:, 2]
+    xipos = d.xipos
+    x_site = d.site_xpos[rm.site_ids]
+    pt, dr = rm.row_pt, rm.row_dir
+    pt[:n] = Qw
+    pt[n: 4 * n] = np.repeat(Qw, 3, axis=0)
+    pt[4 * n:] = np.concatenate([x_site, x_site])
+    dr[:n] = nw
+    dr[n: 4 * n] = Tw.reshape(3 * n, 3)
+    dr[4 * n: 5 * n] = Rw[:, 0]
+    dr[5 * n:] = frame_R[:, 0, :]
+    rows = point_rows_into(rm, d, rm.row_body, pt, dr, rm.row_rot, rm.rows)
+    qvel = d.qvel.copy()
+    Jn = rows[:n]
+    Jc = rows[n: 4 * n].reshape(n, 3, -1)
+    cos_a = 1.0 / np.sqrt(1.0 + np.asarray(cp.tan_alpha) ** 2)
+    vel = rows[: 5 * n] @ qvel
+    Jn_rate = Jn
+    droll = None
+    if not rm.straight:
+        s = np.asarray(s_hint)
+        ds = rm.ds
+        roll = rm.track.alignment.roll_at(np.concatenate([s + ds, s - ds]))
+        droll = (roll[:n] - roll[n:]) / (2 * ds)
+        if np.any(droll):
+            dh_ds = -droll * (Q_loc[:, 1] + np.asarray(cp.tan_alpha) * Q_loc[:, 2])
+            Jn_rate = Jn + (dh_ds * cos_a)[:, None] * rows[5 * n:]
+    qv = mid(qvel)
+    vel_mid = vel if qv is qvel else rows[: 5 * n] @ qv
+    vc = vel_mid[n: 4 * n].reshape(n, 3)
+    out = rm.frame
+    frame_geometry(out, cp, R, origin, x_loc, RG_loc, Qw, Pw, Tw, nw)
+    out.Jn, out.Jn_rate, out.cos_a, out.Jc, out.qvel, out.Jc_qvel = (
+        Jn, Jn_rate, cos_a, Jc, qvel, vel[n: 4 * n])
+    out.rc, out.rw = Qw - xipos[rm.carrier], Qw - xipos[rm.wheel]
+    out.jpc = out.jrc = out.jpw = out.jrw = None
+    out.vQ_mid, out.omega3_mid, out.vG_mid = vc[:, :2], vc[:, 2], vel_mid[4 * n:]
+    out.creep_world = None
+    return out, droll
