@@ -150,6 +150,7 @@ from wheelrail_mj import second_contact as _sc
 from wheelrail_mj.kernels.layout import O_ANGLE, O_NCAND, O_VALID
 from wheelrail_mj.layer import active_set as _active
 from wheelrail_mj.layer import contact_mode as _contact_mode
+from wheelrail_mj.layer import contact_search as _search
 from wheelrail_mj.layer import creep as _creep
 from wheelrail_mj.layer import events as _events
 from wheelrail_mj.layer import flange as _flange
@@ -410,6 +411,9 @@ class WheelRailSolver:
         self._second_rows_model = _rows.SecondRowsModel(
             carrier=self.carrier_body, wheel=self.wheel_body, site_ids=self.site_ids,
             tree=self._tree, scratch=self._no_droll, geo=None)
+        self._search_model = _search.SearchModel(
+            n=self.n, site_ids=self.site_ids, straight=self._straight, track=v.track,
+            geometry=self.geometry, surfaces=self.surfaces)
         self._main_rows_model = _rows.MainRowsModel(
             n=self.n, carrier=self.carrier_body, wheel=self.wheel_body, bodies=self._bodies,
             carrier_slot=self._carrier_slot, wheel_slot=self._wheel_slot,
@@ -511,6 +515,8 @@ class WheelRailSolver:
         self._pair_tail = _pairing.pair_tail_compiled if fast else _pairing.pair_tail_numpy
         self._second_rows_model.geo = self._flange_model.geo
         self._main_rows_model.geo = self._flange_model.geo
+        self._search_model.geo = self._flange_model.geo
+        self._search_model.fast = fast
         self._tread_model.geo = self._flange_model.geo
         self._second_rows_stage = _rows.second_rows_compiled if fast else _rows.second_rows_numpy
         self._creep_stage = (_creep.creep_terms_compiled
@@ -567,32 +573,15 @@ class WheelRailSolver:
 
     # ------------------------------------------------------------------ geometry
     def _geometry_numpy(self, d: mujoco.MjData):
-        """Track frames, contact search, tread choice and pairing (stages 1–3) by the readable
-        functions; returns (cp, R, origin, x_loc, RG_loc)."""
-        v = self.vehicle
-        x = np.asarray(d.site_xpos)[self.site_ids]
-        RG = np.asarray(d.site_xmat)[self.site_ids].reshape(-1, 3, 3).transpose(0, 2, 1)
-        if self._straight:
-            # a straight layout starts at the world origin heading +x: {IC} = {I}, C = (x, 0, 0)
-            origin = np.zeros_like(x)
-            origin[:, 0] = x[:, 0]
-            R = np.broadcast_to(np.eye(3), (x.shape[0], 3, 3))
-            self.s_hint = x[:, 0].copy()
-        else:
-            fr = v.track.local_frame(x, self.s_hint, fast=self._fast)
-            self._s_prev = None  # the fast path's extrapolation restarts from here
-            self.s_hint = np.asarray(fr.s)
-            R = np.asarray(fr.R)  # rows IC1..3 in world
-            origin = np.asarray(fr.origin)
-        x_loc = np.einsum("nij,nj->ni", R, x - origin)
-        RG_loc = np.einsum("nik,njk->nij", RG, R)
+        """Track frames, contact search (stages 1–2, :mod:`wheelrail_mj.layer.contact_search`),
+        tread choice and pairing (stage 3) by the readable functions; returns (cp, R, origin,
+        x_loc, RG_loc)."""
+        gm = self._search_model
+        R, origin, x_loc, RG_loc, self.s_hint, self._s_prev = _search.frames_numpy(
+            gm, d, self.s_hint, self._s_prev)
         self._frame_R = R
-        cp = self.geometry.solve_contact(self.surfaces, x_loc, RG_loc, warm=self.warm)
+        cp = _search.search_numpy(gm, x_loc, RG_loc, self.warm)
         valid = np.asarray(cp.valid)
-        if not valid.all():
-            # a minimum the scan's grid missed (next to a fold of the gap): look again
-            cp = _geometry_mod.rescue_contact(self.surfaces, x_loc, RG_loc, cp, ~valid)
-            valid = np.asarray(cp.valid)
         if not valid.all():
             self._derail_off_rail(d, valid)
         self.warm = cp
@@ -653,50 +642,15 @@ class WheelRailSolver:
         )
 
     def _geometry_fast(self, d: mujoco.MjData):
-        """:meth:`_geometry_numpy` on the packed arrays of the contact
-        kernels (one compiled call each for the frames, the local coordinates, the search, the
-        tread choice): same equations, no per-step Python objects but the ContactPoint views."""
-        g = self._geo
-        n = self.n
-        x_site = g.x_site
-        np.take(d.site_xpos, g.site_ids, axis=0, out=x_site)
-        origin = np.zeros((n, 3))
-        fr_ok = False
-        if self._straight:
-            origin[:, 0] = x_site[:, 0]
-            R = g.eye
-            self.s_hint = x_site[:, 0].copy()
-        else:
-            R = np.empty((n, 3, 3))
-            if g.frames is not None and self.s_hint is not None:
-                s = _extrapolated_hint(self.s_hint, self._s_prev)
-                fr_ok = g.frames.frames_into(x_site[:, 0].copy(), x_site[:, 1].copy(), s,
-                                                origin, R, g.kap, g.roll, g.th)
-            if fr_ok:
-                self._s_prev = self.s_hint
-                self.s_hint = s
-            else:  # cold start, or a track without the compiled entry point
-                fr = self.vehicle.track.local_frame(x_site, self.s_hint, fast=True)
-                self._s_prev = None
-                self.s_hint = np.asarray(fr.s)
-                R = np.asarray(fr.R)
-                origin = np.asarray(fr.origin)
-        x_loc = np.empty((n, 3))
-        RG_loc = np.empty((n, 3, 3))
-        _jit.local_coords_kernel(d.site_xpos, d.site_xmat, g.site_ids, R, origin, x_site,
-                                 x_loc, RG_loc)
+        """:meth:`_geometry_numpy` on the packed arrays of the contact kernels (one compiled
+        call each for the frames, the local coordinates, the search, the tread choice): same
+        equations, no per-step Python objects but the ContactPoint views."""
+        gm = self._search_model
+        R, origin, x_loc, RG_loc, self.s_hint, self._s_prev = _search.frames_compiled(
+            gm, d, self.s_hint, self._s_prev)
         self._frame_R = R
-        warm = self.warm
-        bufs = g.bufs
-        out = bufs[1] if warm is not None and warm.candidate_w is bufs[0][1] else bufs[0]
-        packed, cw, cg = self.geometry.solve_contact_packed(
-            self.surfaces, x_loc, RG_loc, None if warm is None else warm.candidate_w, out=out)
-        if not (packed[:, O_VALID] != 0.0).all():
-            # a minimum the scan's grid missed (next to a fold of the gap): look again, on
-            # ContactPoint copies (this step then takes the unpacked path)
-            cp = self.geometry.unpack_contact(packed.copy(), cw.copy(), cg.copy())
-            cp = _geometry_mod.rescue_contact(self.surfaces, x_loc, RG_loc, cp,
-                                              ~np.asarray(cp.valid))
+        packed, cw, cg, second, cp = _search.search_packed(gm, x_loc, RG_loc, self.warm)
+        if cp is not None:  # rescued: this step takes the unpacked path
             if not np.asarray(cp.valid).all():
                 self._derail_off_rail(d, np.asarray(cp.valid))
             self.warm = cp
@@ -704,31 +658,14 @@ class WheelRailSolver:
             cp = self._pair_contacts(cp, x_loc, RG_loc)
             self._packed_now = None
             return cp, R, origin, x_loc, RG_loc
-        if g.any_wf:
+        if self._geo.any_wf:
             _tread.tread_contact_packed(self._tread_model, packed, cw, cg, x_loc, RG_loc)
-        cp = self._unpacked(packed, cw, cg, out is bufs[1])
+        cp = _search.unpacked(gm, packed, cw, cg, second)
         self.warm = cp  # its candidate_w (the search's) is the next warm start
         self._packed_now = (cp, packed)
         # two-point pairs (a re-evaluated main contact is written into the packed rows)
         cp = self._pair_contacts(cp, x_loc, RG_loc, packed)
         return cp, R, origin, x_loc, RG_loc
-
-    def _unpacked(self, packed, cw, cg, second: bool) -> Any:
-        """geometry.unpack_contact of one of the two search buffers: its views are made once per
-        buffer; the two fields unpack_contact copies (n_candidates, valid) are refreshed."""
-        g = self._geo
-        cp = g.cp1 if second else g.cp0
-        if cp is None or cp.candidate_w is not cw:
-            cp = self.geometry.unpack_contact(packed, cw, cg)
-            if second:
-                g.cp1 = cp
-            else:
-                g.cp0 = cp
-            return cp
-        # ContactPoint is frozen for its users; these two are this buffer's own derived copies
-        object.__setattr__(cp, "n_candidates", packed[:, O_NCAND].astype(np.intp))
-        object.__setattr__(cp, "valid", packed[:, O_VALID] != 0.0)
-        return cp
 
     def _derail_off_rail(self, d: mujoco.MjData, valid: np.ndarray) -> None:
         v = self.vehicle
@@ -1437,15 +1374,6 @@ def armature_free_tolerance(m: mujoco.MjModel) -> float:
     return tol * free / mi
 
 
-
-
-def _extrapolated_hint(s: np.ndarray, s_prev: np.ndarray | None) -> np.ndarray:
-    """Warm start of the local-frame Newton: ``2 s − s_prev`` (the points move ~V h per step;
-    the linear extrapolation leaves ~a h², one Newton evaluation fewer than starting at s, the
-    same root to NEWTON_TOL); s itself where there is no previous step. A new array."""
-    if s_prev is None or s_prev.shape != s.shape:
-        return np.array(s, dtype=float)
-    return 2.0 * s - s_prev
 
 
 def _combined_shear(E_w, nu_w, E_r, nu_r) -> np.ndarray:

@@ -11,5 +11,6 @@
   :mod:`.jump` (contact-jump correction), :mod:`.events` (lift, landing, derailment),
   :mod:`.contact_mode` (the contact normal mode's injection into MuJoCo), :mod:`.solve` (the
   unilateral solve's linear system, readable version), :mod:`.active_set` (the unilateral
-  solve: the active set and the system's numpy, sparse and dense versions).
+  solve: the active set and the system's numpy, sparse and dense versions),
+  :mod:`.contact_search` (the track frames and the contact search).
 """
