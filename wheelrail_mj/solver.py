@@ -1102,24 +1102,44 @@ class WheelRailSolver:
         return sm.system(sm, self._data, pre, a0, H, P, h, engaged, qvel, fixed_normal, extra)
 
     def _inner_equality(self, m: mujoco.MjModel, d: mujoco.MjData) -> StepContact:
+        """The equality normal mode's step: the fixed sequence of the stages
+        (docs/architecture.md, "The stages of one step")."""
         h = m.opt.timestep
         self._flange_apply = None
-        pre = self._prepare(m, d)
+        pre = self._prepare(m, d)  # stages 1–5: frames, search, selection, rows, creep terms
         cp = pre.cp
         gap = np.asarray(cp.gap)
-        sec = self._second_rows(m, d, pre)
-        (Ff, FNf, wf), ft2, (a0, H, P), (lam, F, active, lam2, active2) = self._joint_solve(
-            m, d, pre, sec, h)
-        touching = active.copy()
-        if sec is not None:
-            touching[sec["wheel"][active2]] = True
-        # a wheel lifts when neither of its contacts carries (a tread released while its
-        # flange carries is a one-point contact, not a lift)
+        sec = self._second_rows(m, d, pre)  # stages 3–4: the two-point pairs' second rows
+        # stages 6–8: explicit forces, MuJoCo's response, the unilateral solve
+        (Ff, FNf, wf), ft2, maps, solved = self._joint_solve(m, d, pre, sec, h)
+        # stage 11 (lifts, landings) and the on_lift policy
+        (lam, F, active, lam2, active2), lifting = self._lift_policy(d, pre, sec, maps, h,
+                                                                     solved, gap)
+        self._check_derail(d, gap, _events.climb_check_w(cp.w, sec, active2))  # stage 11
+        # stage 9: the solved forces into MuJoCo, the records
+        Ff, FNf, wf = self._solved_forces(d, pre, lam, F, sec, lam2, ft2, Ff, FNf, wf)
+        # λ of the carrying rows: the jump tracking's reference and the next Hertz load (one
+        # array, neither writes into it)
+        lam_on = np.where(active, lam, 0.0)
+        self._track_jumps(d, pre, lam_on, sec)  # stage 10
+        if not self.frozen:
+            self.normal_prev = lam_on
+        return self._record(pre, lam, F, Ff, FNf, wf, lifting, gap)
+
+    def _lift_policy(self, d: mujoco.MjData, pre: StepFrame, sec: dict | None, maps: tuple,
+                     h: float, solved: tuple, gap: np.ndarray) -> tuple:
+        """The wheels that lift or land this step (their events), the run's ``on_lift`` policy
+        (``"stop"``: keep the lifting wheels' tension solution for this last step and end the
+        run), the engaged set and ``in_contact`` for the next step; ``gap`` (n,) [m] the main
+        contacts' gaps h1 of this step (the landing events' value). Returns ((λ, F, active, λ2,
+        active2), lifting (n,) bool)."""
+        lam, F, active, lam2, active2 = solved
+        touching, lifting = _events.contact_transitions(active, sec, active2, self.in_contact)
         was = self.in_contact
-        lifting = was & ~touching
         any_lift = bool(lifting.any())
         if any_lift and self.options.on_lift == "stop":
             # keep the wheel's (tension) solution for this last step and end the run
+            a0, H, P = maps
             active = active | lifting
             d.efc_force[: d.nefc] = self._efc_force0
             extra = None if sec is None else _selection.extra_rows(sec, active2)
@@ -1135,20 +1155,7 @@ class WheelRailSolver:
                                                   touching & ~was, self._lift_lambda, gap)
         self.engaged = active
         self.in_contact = touching
-        w_check = np.asarray(cp.w)
-        if sec is not None:
-            # flange climb is judged on the flange-side point where it carries
-            w_check = w_check.copy()
-            w_check[sec["wheel"][active2]] = sec["w"][active2]
-        self._check_derail(d, gap, w_check)
-        Ff, FNf, wf = self._solved_forces(d, pre, lam, F, sec, lam2, ft2, Ff, FNf, wf)
-        # λ of the carrying rows: the jump tracking's reference and the next Hertz load (one
-        # array, neither writes into it)
-        lam_on = np.where(active, lam, 0.0)
-        self._track_jumps(d, pre, lam_on, sec)
-        if not self.frozen:
-            self.normal_prev = lam_on
-        return self._record(pre, lam, F, Ff, FNf, wf, lifting, gap)
+        return (lam, F, active, lam2, active2), lifting
 
     def _joint_solve(self, m: mujoco.MjModel, d: mujoco.MjData, pre: StepFrame, sec: dict | None,
                      h: float) -> tuple:

@@ -104,3 +104,25 @@ def derail_flags_kernel(w, gap, side, tip, engaged, lift_gap, climbed, lifted):
         if c or lf:
             count += 1
     return count
+
+
+def contact_transitions(active: np.ndarray, sec: dict | None, active2: np.ndarray,
+                        in_contact: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """(touching, lifting) (n,) bool of one step: a wheel touches where its main row carries
+    (``active``) or its second contact of a two-point pair does (``sec["wheel"][active2]``);
+    it lifts where it was in contact (``in_contact``) and neither of its contacts carries (a
+    tread released while its flange carries is a one-point contact, not a lift)."""
+    touching = active.copy()
+    if sec is not None:
+        touching[sec["wheel"][active2]] = True
+    return touching, in_contact & ~touching
+
+
+def climb_check_w(w: np.ndarray, sec: dict | None, active2: np.ndarray) -> np.ndarray:
+    """The contact point's w (n,) [m] that the flange-climb test judges: the flange-side point
+    where a wheel's second contact carries, else the main contact's."""
+    w_check = np.asarray(w)
+    if sec is not None:
+        w_check = w_check.copy()
+        w_check[sec["wheel"][active2]] = sec["w"][active2]
+    return w_check
