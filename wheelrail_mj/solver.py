@@ -1330,21 +1330,8 @@ class WheelRailSolver:
         first = _contact_mode.inject_contacts(m, d, pre, sec, inj2, gap * cosa, g_world,
                                               g_wheel, h)
         _contact_mode.frame_rate_aref(d, pre, first, sec, inj2, self._straight)
-        # Where MuJoCo's own pre-creep solve has the same contacts carrying as the joint solve,
-        # its rows in H predict its own final solve exactly: the creep comes from that (a
-        # contact jump then resolves as MuJoCo resolves it; the joint solve's hard rows differ
-        # there by Euler's damping map, 3 % of the lateral motion at 0.3 v_c). Where the sets
-        # differ (a flange only the creep presses), the joint solve's creep forces are used.
-        a0, H, P = self._a0_and_maps(m, d, h, injected_from=first)
-        N_all = self._contact_normal_forces(d, first)
-        joint = active if sec is None else np.concatenate([active, act2[inj2]])
-        if np.array_equal(N_all > 0, joint):
-            _l, F, _ = self._solve_system(pre, a0, H, P, h, np.zeros(self.n, dtype=bool),
-                                          pre.qvel, fixed_normal=np.maximum(N_all[: self.n],
-                                                                               1e-9))
-        else:
-            F = F_joint
-        self._apply(d, pre, np.zeros(self.n), F)
+        F = self._contact_mode_creep(m, d, pre, sec, inj2, first, active, act2, F_joint, h)
+        self._apply(d, pre, np.zeros(self.n), F)  # stage 9: F only (MuJoCo's own normals)
         N_now = np.zeros(self.n)  # MuJoCo's normal forces are read after mj_step2 (step)
         self._contact_first = first
         # the second contacts' records are completed after mj_step2 (step), with MuJoCo's
@@ -1353,6 +1340,29 @@ class WheelRailSolver:
         self._contact_jump_pre = pre  # the jump tracking needs MuJoCo's normal forces (step)
         # the normal force is MuJoCo's solution with the creep forces present: read after step2
         return self._record(pre, N_now, F, Ff, FNf, wf, np.zeros(self.n, dtype=bool), gap)
+
+    def _contact_mode_creep(self, m: mujoco.MjModel, d: mujoco.MjData, pre: StepFrame,
+                            sec: dict | None, inj2: np.ndarray, first: int,
+                            active: np.ndarray, act2: np.ndarray, F_joint: np.ndarray,
+                            h: float) -> np.ndarray:
+        """The contact normal mode's creep forces F (n, 3) of its final contact set (stages
+        7–8 again, with the contacts injected from MuJoCo's contact ``first`` on).
+
+        Where MuJoCo's own pre-creep solve has the same contacts carrying as the joint solve,
+        its rows in H predict its own final solve exactly: the creep comes from that (a
+        contact jump then resolves as MuJoCo resolves it; the joint solve's hard rows differ
+        there by Euler's damping map, 3 % of the lateral motion at 0.3 v_c). Where the sets
+        differ (a flange only the creep presses), the joint solve's creep forces ``F_joint``
+        are used."""
+        a0, H, P = self._a0_and_maps(m, d, h, injected_from=first)
+        N_all = self._contact_normal_forces(d, first)
+        joint = active if sec is None else np.concatenate([active, act2[inj2]])
+        if np.array_equal(N_all > 0, joint):
+            _l, F, _ = self._solve_system(pre, a0, H, P, h, np.zeros(self.n, dtype=bool),
+                                          pre.qvel, fixed_normal=np.maximum(N_all[: self.n],
+                                                                               1e-9))
+            return F
+        return F_joint
 
     @staticmethod
     def _contact_normal_forces(d: mujoco.MjData, first: int) -> np.ndarray:
