@@ -22,6 +22,7 @@ from wheelrail_mj import solver as solver_mod
 from wheelrail_mj import track as track_mod
 from wheelrail_mj.layer import flange as flange_mod
 from wheelrail_mj.layer import response as response_mod
+from wheelrail_mj.layer import rows as rows_mod
 from wheelrail_mj.simulation import Simulation
 
 MODELS = ["models/wheelset/wheelset_suspended.xml", "models/bas2000/bas2000.xml",
@@ -148,16 +149,22 @@ def breakdown() -> None:
             T.wrap(s._creep_model.fused, "creep_fused_kernel",
                    "mechanics (creep, Hertz, flange)")
         T.wrap(flange_mod, "flange_kernel", "mechanics (creep, Hertz, flange)")
-        T.wrap(s, "_point_rows_fast", "rows / Jacobians")
+        T.wrap(rows_mod, "point_rows_into", "rows / Jacobians")
         T.wrap(solver_jit, "prepare_rows_kernel", "rows / Jacobians")
-        T.wrap(s, "_jacobians", "rows / Jacobians")
+        T.wrap(rows_mod, "body_jacobians", "rows / Jacobians")
+        T.wrap(rows_mod, "point_rows", "rows / Jacobians")
         T.wrap(solver_mod, "point_rows", "rows / Jacobians")
         T.wrap(s, "_a0_and_maps", "MuJoCo a0 (fwdActuation..Constraint) + M")
         T.wrap(response_mod, "constrained_hessian", "Hessian H (+ K^-1 M)")
         T.wrap(response_mod, "velocity_map", "Hessian H (+ K^-1 M)")
-        T.wrap(s, "_solve_system", "solve (4n x 4n) [fast: sparse Woodbury]")
-        if hasattr(s, "_solve_common_fast"):  # the common step's one-call solve
-            T.wrap(s, "_solve_common_fast", "solve (4n x 4n) [fast: sparse Woodbury]")
+        if hasattr(s, "_solve_model"):  # the solve's bound versions (layer/active_set.py)
+            T.wrap(s._solve_model, "system", "solve (4n x 4n) [fast: sparse Woodbury]")
+            if s._solve_model.common.__name__ == "solve_common_sparse":  # else via system
+                T.wrap(s._solve_model, "common", "solve (4n x 4n) [fast: sparse Woodbury]")
+        else:
+            T.wrap(s, "_solve_system", "solve (4n x 4n) [fast: sparse Woodbury]")
+            if hasattr(s, "_solve_common_fast"):  # the common step's one-call solve
+                T.wrap(s, "_solve_common_fast", "solve (4n x 4n) [fast: sparse Woodbury]")
         T.wrap(s, "_apply", "apply xfrc")
         T.wrap(mujoco, "mj_step1", "MuJoCo mj_step1")
         T.wrap(mujoco, "mj_step2", "MuJoCo mj_step2 [fast: mj_Euler]")

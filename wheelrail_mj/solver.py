@@ -148,7 +148,9 @@ from wheelrail_mj import gap_projection as _gp
 from wheelrail_mj import geometry as _geometry_mod
 from wheelrail_mj import second_contact as _sc
 from wheelrail_mj.kernels.layout import O_ANGLE, O_NCAND, O_VALID
+from wheelrail_mj.layer import active_set as _active
 from wheelrail_mj.layer import contact_mode as _contact_mode
+from wheelrail_mj.layer import contact_search as _search
 from wheelrail_mj.layer import creep as _creep
 from wheelrail_mj.layer import events as _events
 from wheelrail_mj.layer import flange as _flange
@@ -159,8 +161,11 @@ from wheelrail_mj.layer import records as _records
 from wheelrail_mj.layer import response as _response
 from wheelrail_mj.layer import rows as _rows
 from wheelrail_mj.layer import selection as _selection
-from wheelrail_mj.layer import solve as _solve
 from wheelrail_mj.layer import tread as _tread
+from wheelrail_mj.layer.active_set import (  # noqa: F401 - public here
+    LCP_MAX_SOLVES_PER_ROW,
+    LCP_SCREEN_SPEED,
+)
 from wheelrail_mj.layer.contact_mode import (  # noqa: F401 - public here
     CONTACT_SOLIMP,
     CONTACT_SOLREF_STEPS,
@@ -196,12 +201,6 @@ BAUMGARTE_BETA = 0.25
 # Forward speed below which creepages are regularised (m/s); the implicit creep then acts as a
 # stiff damper instead of dividing by a vanishing speed.
 SPEED_EPS = 0.05
-# Bound of the unilateral solve (WheelRailSolver._active_set): solves per candidate row.
-LCP_MAX_SOLVES_PER_ROW = 3
-# An inactive candidate row whose w = J v⁺ + β g / h at the current solution exceeds this [m/s]
-# gets no trial solve (WheelRailSolver._lcp_screen): 1 mm/s, against the 10–100 mm/s of a row
-# that has to close a 10–100 µm gap in a 1 ms step.
-LCP_SCREEN_SPEED = 1e-3
 # Arc-length step (m) of the central difference of the track roll (cant ramps, §1.2.2).
 FRAME_RATE_DS = 0.05
 # Creepages of the saturation secant ε at the mid-step velocity v_n = 1.5 v_{n−1/2} − 0.5
@@ -226,12 +225,6 @@ CREEP_THETA_GUARD = _jit.THETA_GUARD
 JUMP_CORRECTION_MAX_STIFFNESS = 2.0 * CREEP_THETA_GUARD
 _CREEP_THETA = {"trapezoidal": CREEP_THETA_MIN, "backward-euler": 1.0}
 
-_QUADRATIC = int(mujoco.mjtConstraintState.mjCNSTRSTATE_QUADRATIC)
-# λ₂ and active₂ of a step without second contacts (read-only: shared by every such step)
-_NO_SECOND_F = np.zeros(0)
-_NO_SECOND_F.setflags(write=False)
-_NO_SECOND_B = np.zeros(0, dtype=bool)
-_NO_SECOND_B.setflags(write=False)
 
 
 class DivergenceError(RuntimeError):
@@ -325,6 +318,8 @@ class WheelRailSolver:
     _two_point_common = True
 
     def __post_init__(self) -> None:
+        # the unilateral solve's arrays, settings and outputs (stage 8; filled by _setup_fast)
+        self._solve_model = _active.SolveModel()
         if self.options.normal not in ("equality", "contact"):
             raise ValueError(
                 f"normal={self.options.normal!r}: choose 'equality' or 'contact'"
@@ -416,8 +411,72 @@ class WheelRailSolver:
         self._second_rows_model = _rows.SecondRowsModel(
             carrier=self.carrier_body, wheel=self.wheel_body, site_ids=self.site_ids,
             tree=self._tree, scratch=self._no_droll, geo=None)
+        self._search_model = _search.SearchModel(
+            n=self.n, site_ids=self.site_ids, straight=self._straight, track=v.track,
+            geometry=self.geometry, surfaces=self.surfaces)
+        self._main_rows_model = _rows.MainRowsModel(
+            n=self.n, carrier=self.carrier_body, wheel=self.wheel_body, bodies=self._bodies,
+            carrier_slot=self._carrier_slot, wheel_slot=self._wheel_slot,
+            site_ids=self.site_ids, straight=self._straight, track=v.track, ds=FRAME_RATE_DS,
+            tree=self._tree, row_body=self._row_body, row_rot=self._row_rot,
+            row_pt=self._row_pt, row_dir=self._row_dir, rows=self._rows,
+            row_chains=self._row_chains, frame=self._step_frame)
         self._bind_stages()
         self.reset()
+
+    # the unilateral solve's settings and outputs live in its model (layer/active_set.py)
+    @property
+    def sparse_solve(self) -> bool:
+        """The Woodbury solve over MuJoCo's sparse factor (False: the dense-H kernel, kept for
+        comparison); setting it rebinds the solve's versions."""
+        return self._solve_model.sparse_solve
+
+    @sparse_solve.setter
+    def sparse_solve(self, value: bool) -> None:
+        sm = self._solve_model
+        sm.sparse_solve = bool(value)
+        if sm.system is not None:
+            _active.bind(sm, self._fast)
+
+    @property
+    def euler_shortcut(self) -> bool:
+        return self._solve_model.euler_shortcut
+
+    @euler_shortcut.setter
+    def euler_shortcut(self, value: bool) -> None:
+        self._solve_model.euler_shortcut = bool(value)
+
+    @property
+    def _qacc_next(self) -> np.ndarray | None:
+        return self._solve_model.qacc_next
+
+    @_qacc_next.setter
+    def _qacc_next(self, value: np.ndarray | None) -> None:
+        self._solve_model.qacc_next = value
+
+    @property
+    def _solve_a0(self) -> bool:
+        return self._solve_model.solve_a0
+
+    @_solve_a0.setter
+    def _solve_a0(self, value: bool) -> None:
+        self._solve_model.solve_a0 = value
+
+    @property
+    def _theta_min(self) -> float:
+        return self._solve_model.theta_min
+
+    @_theta_min.setter
+    def _theta_min(self, value: float) -> None:
+        self._solve_model.theta_min = value
+
+    @property
+    def _creep_stiffness(self) -> np.ndarray:
+        return self._solve_model.creep_stiffness
+
+    @_creep_stiffness.setter
+    def _creep_stiffness(self, value: np.ndarray) -> None:
+        self._solve_model.creep_stiffness = value
 
     # ------------------------------------------------------------------ state
     def set_fast(self, fast: bool) -> None:
@@ -433,7 +492,7 @@ class WheelRailSolver:
         fast = self._fast
         # the packed geometry path where it applies (its buffers are made here, once)
         self._geometry = self._geometry_fast if fast and self._geo_ready() else self._geometry_numpy
-        self._rows_stage = self._prepare_fast if fast else self._prepare_reference
+        self._rows_stage = _rows.main_rows_compiled if fast else _rows.main_rows_numpy
         self._derail_events = (_events.derail_events_compiled if fast
                                else _events.derail_events_numpy)
         self._contact_forces = (_forces.contact_forces_compiled if fast
@@ -455,11 +514,15 @@ class WheelRailSolver:
         self._pairs_stage = _pairing.pairs_compiled if fast else _pairing.pairs_numpy
         self._pair_tail = _pairing.pair_tail_compiled if fast else _pairing.pair_tail_numpy
         self._second_rows_model.geo = self._flange_model.geo
+        self._main_rows_model.geo = self._flange_model.geo
+        self._search_model.geo = self._flange_model.geo
+        self._search_model.fast = fast
         self._tread_model.geo = self._flange_model.geo
         self._second_rows_stage = _rows.second_rows_compiled if fast else _rows.second_rows_numpy
         self._creep_stage = (_creep.creep_terms_compiled
                              if fast and self._creep_model.plan is not None
                              else _creep.creep_terms_numpy)
+        _active.bind(self._solve_model, fast)
 
     def set_creep_scheme(self, scheme: str) -> None:
         """Switch the creep rows' time discretisation: ``"trapezoidal"`` (default, second
@@ -510,32 +573,15 @@ class WheelRailSolver:
 
     # ------------------------------------------------------------------ geometry
     def _geometry_numpy(self, d: mujoco.MjData):
-        """Track frames, contact search, tread choice and pairing (stages 1–3) by the readable
-        functions; returns (cp, R, origin, x_loc, RG_loc)."""
-        v = self.vehicle
-        x = np.asarray(d.site_xpos)[self.site_ids]
-        RG = np.asarray(d.site_xmat)[self.site_ids].reshape(-1, 3, 3).transpose(0, 2, 1)
-        if self._straight:
-            # a straight layout starts at the world origin heading +x: {IC} = {I}, C = (x, 0, 0)
-            origin = np.zeros_like(x)
-            origin[:, 0] = x[:, 0]
-            R = np.broadcast_to(np.eye(3), (x.shape[0], 3, 3))
-            self.s_hint = x[:, 0].copy()
-        else:
-            fr = v.track.local_frame(x, self.s_hint, fast=self._fast)
-            self._s_prev = None  # the fast path's extrapolation restarts from here
-            self.s_hint = np.asarray(fr.s)
-            R = np.asarray(fr.R)  # rows IC1..3 in world
-            origin = np.asarray(fr.origin)
-        x_loc = np.einsum("nij,nj->ni", R, x - origin)
-        RG_loc = np.einsum("nik,njk->nij", RG, R)
+        """Track frames, contact search (stages 1–2, :mod:`wheelrail_mj.layer.contact_search`),
+        tread choice and pairing (stage 3) by the readable functions; returns (cp, R, origin,
+        x_loc, RG_loc)."""
+        gm = self._search_model
+        R, origin, x_loc, RG_loc, self.s_hint, self._s_prev = _search.frames_numpy(
+            gm, d, self.s_hint, self._s_prev)
         self._frame_R = R
-        cp = self.geometry.solve_contact(self.surfaces, x_loc, RG_loc, warm=self.warm)
+        cp = _search.search_numpy(gm, x_loc, RG_loc, self.warm)
         valid = np.asarray(cp.valid)
-        if not valid.all():
-            # a minimum the scan's grid missed (next to a fold of the gap): look again
-            cp = _geometry_mod.rescue_contact(self.surfaces, x_loc, RG_loc, cp, ~valid)
-            valid = np.asarray(cp.valid)
         if not valid.all():
             self._derail_off_rail(d, valid)
         self.warm = cp
@@ -596,50 +642,15 @@ class WheelRailSolver:
         )
 
     def _geometry_fast(self, d: mujoco.MjData):
-        """:meth:`_geometry_numpy` on the packed arrays of the contact
-        kernels (one compiled call each for the frames, the local coordinates, the search, the
-        tread choice): same equations, no per-step Python objects but the ContactPoint views."""
-        g = self._geo
-        n = self.n
-        x_site = g.x_site
-        np.take(d.site_xpos, g.site_ids, axis=0, out=x_site)
-        origin = np.zeros((n, 3))
-        fr_ok = False
-        if self._straight:
-            origin[:, 0] = x_site[:, 0]
-            R = g.eye
-            self.s_hint = x_site[:, 0].copy()
-        else:
-            R = np.empty((n, 3, 3))
-            if g.frames is not None and self.s_hint is not None:
-                s = _extrapolated_hint(self.s_hint, self._s_prev)
-                fr_ok = g.frames.frames_into(x_site[:, 0].copy(), x_site[:, 1].copy(), s,
-                                                origin, R, g.kap, g.roll, g.th)
-            if fr_ok:
-                self._s_prev = self.s_hint
-                self.s_hint = s
-            else:  # cold start, or a track without the compiled entry point
-                fr = self.vehicle.track.local_frame(x_site, self.s_hint, fast=True)
-                self._s_prev = None
-                self.s_hint = np.asarray(fr.s)
-                R = np.asarray(fr.R)
-                origin = np.asarray(fr.origin)
-        x_loc = np.empty((n, 3))
-        RG_loc = np.empty((n, 3, 3))
-        _jit.local_coords_kernel(d.site_xpos, d.site_xmat, g.site_ids, R, origin, x_site,
-                                 x_loc, RG_loc)
+        """:meth:`_geometry_numpy` on the packed arrays of the contact kernels (one compiled
+        call each for the frames, the local coordinates, the search, the tread choice): same
+        equations, no per-step Python objects but the ContactPoint views."""
+        gm = self._search_model
+        R, origin, x_loc, RG_loc, self.s_hint, self._s_prev = _search.frames_compiled(
+            gm, d, self.s_hint, self._s_prev)
         self._frame_R = R
-        warm = self.warm
-        bufs = g.bufs
-        out = bufs[1] if warm is not None and warm.candidate_w is bufs[0][1] else bufs[0]
-        packed, cw, cg = self.geometry.solve_contact_packed(
-            self.surfaces, x_loc, RG_loc, None if warm is None else warm.candidate_w, out=out)
-        if not (packed[:, O_VALID] != 0.0).all():
-            # a minimum the scan's grid missed (next to a fold of the gap): look again, on
-            # ContactPoint copies (this step then takes the unpacked path)
-            cp = self.geometry.unpack_contact(packed.copy(), cw.copy(), cg.copy())
-            cp = _geometry_mod.rescue_contact(self.surfaces, x_loc, RG_loc, cp,
-                                              ~np.asarray(cp.valid))
+        packed, cw, cg, second, cp = _search.search_packed(gm, x_loc, RG_loc, self.warm)
+        if cp is not None:  # rescued: this step takes the unpacked path
             if not np.asarray(cp.valid).all():
                 self._derail_off_rail(d, np.asarray(cp.valid))
             self.warm = cp
@@ -647,31 +658,14 @@ class WheelRailSolver:
             cp = self._pair_contacts(cp, x_loc, RG_loc)
             self._packed_now = None
             return cp, R, origin, x_loc, RG_loc
-        if g.any_wf:
+        if self._geo.any_wf:
             _tread.tread_contact_packed(self._tread_model, packed, cw, cg, x_loc, RG_loc)
-        cp = self._unpacked(packed, cw, cg, out is bufs[1])
+        cp = _search.unpacked(gm, packed, cw, cg, second)
         self.warm = cp  # its candidate_w (the search's) is the next warm start
         self._packed_now = (cp, packed)
         # two-point pairs (a re-evaluated main contact is written into the packed rows)
         cp = self._pair_contacts(cp, x_loc, RG_loc, packed)
         return cp, R, origin, x_loc, RG_loc
-
-    def _unpacked(self, packed, cw, cg, second: bool) -> Any:
-        """geometry.unpack_contact of one of the two search buffers: its views are made once per
-        buffer; the two fields unpack_contact copies (n_candidates, valid) are refreshed."""
-        g = self._geo
-        cp = g.cp1 if second else g.cp0
-        if cp is None or cp.candidate_w is not cw:
-            cp = self.geometry.unpack_contact(packed, cw, cg)
-            if second:
-                g.cp1 = cp
-            else:
-                g.cp0 = cp
-            return cp
-        # ContactPoint is frozen for its users; these two are this buffer's own derived copies
-        object.__setattr__(cp, "n_candidates", packed[:, O_NCAND].astype(np.intp))
-        object.__setattr__(cp, "valid", packed[:, O_VALID] != 0.0)
-        return cp
 
     def _derail_off_rail(self, d: mujoco.MjData, valid: np.ndarray) -> None:
         v = self.vehicle
@@ -783,10 +777,8 @@ class WheelRailSolver:
 
     @staticmethod
     def _to_world_vec(R: np.ndarray, v_loc: np.ndarray) -> np.ndarray:
-        """Local {IC} components (…,3) → world: v_w = Rᵀ v (R rows = IC axes in world)."""
-        if v_loc.ndim == 2:
-            return np.einsum("nj,nji->ni", v_loc, R)
-        return np.einsum("nkj,nji->nki", v_loc, R)
+        """Local {IC} components (…,3) → world (:func:`wheelrail_mj.layer.rows.to_world`)."""
+        return _rows.to_world(R, v_loc)
 
     # ------------------------------------------------------------------ the step
     def step(self, m: mujoco.MjModel, d: mujoco.MjData, velocity_hook: Any = None
@@ -949,12 +941,7 @@ class WheelRailSolver:
         return np.asarray(cp.gap), Jn[:, 0, :]
 
     def _jacobians(self, m: mujoco.MjModel, d: mujoco.MjData):
-        nb = len(self._bodies)
-        jp = np.zeros((nb, 3, m.nv))
-        jr = np.zeros((nb, 3, m.nv))
-        for k, b in enumerate(self._bodies):  # one C call per distinct body
-            mujoco.mj_jacBodyCom(m, d, jp[k], jr[k], int(b))
-        return jp, jr
+        return _rows.body_jacobians(m, d, self._bodies)
 
     def _setup_fast(self, m: mujoco.MjModel) -> None:
         """Preallocated buffers and model constants of the fast path."""
@@ -1008,7 +995,6 @@ class WheelRailSolver:
         self._creep_rows = np.arange(n, 4 * n, dtype=np.int64)  # J_t, spin rows in self._rows
         self._no_rate = np.full(4 * n, -1, dtype=np.int64)
         self._no_droll = np.full(n, np.nan)  # a float placeholder of the kernels' unused inputs
-        self._solve_idx: dict = {}  # engaged pattern -> the sparse solve's index arrays
         self._chains = _sp.body_chains(self._tree[1], self._tree[2], self._tree[3],
                                        self._tree[4])
         self._Mlayout = (np.asarray(m.M_rownnz, dtype=np.int64),
@@ -1018,6 +1004,12 @@ class WheelRailSolver:
                          np.asarray(m.dof_treeid, dtype=np.int64), int(m.ntree))
         self.carrier_body = self.carrier_body.astype(np.int64)
         self.wheel_body = self.wheel_body.astype(np.int64)
+        sm = self._solve_model
+        sm.n, sm.options, sm.carrier_body, sm.row_body = n, self.options, self.carrier_body, \
+            self._row_body
+        sm.rows, sm.creep_rows, sm.no_rate = self._rows, self._creep_rows, self._no_rate
+        sm.chains, sm.Mlayout = self._chains, self._Mlayout
+        sm.mj_sparse, sm.damping = self._sparse, self._damping
         # each row's dof chain (CSR) for the products rows · qvel of prepare_rows_kernel
         self._row_chains = _jit.row_chains(self._row_body, self._tree[1], self._tree[2],
                                            self._tree[3], self._tree[4])
@@ -1057,188 +1049,18 @@ class WheelRailSolver:
         return plan
 
     def _point_rows_fast(self, d: mujoco.MjData, body, point, dirs, rot, out) -> np.ndarray:
-        rootid, dofadr, dofnum, parentid, dofpar = self._tree
-        # out is one of the solver's zero-initialised row buffers with fixed row bodies: only
-        # the chains are written (clear=False), the rest stays zero
-        _rows.point_rows_kernel(d.cdof, d.subtree_com, rootid, dofadr, dofnum, parentid, dofpar,
-                               body, point, dirs, rot, out, False)
-        return out
+        return _rows.point_rows_into(self._main_rows_model, d, body, point, dirs, rot, out)
 
     def _prepare(self, m: mujoco.MjModel, d: mujoco.MjData) -> StepFrame:
         """Geometry, rows, explicit creepages and creep coefficients of all wheels (stages 1–5)
         into the step frame; each stage's version bound in :meth:`_bind_stages`."""
-        self._droll: np.ndarray | None = None  # dφ/ds at each wheel (n,), set where evaluated
         cp, R, origin, x_loc, RG_loc = self._geometry(d)
-        return self._rows_stage(m, d, cp, R, origin, x_loc, RG_loc)
-
-    def _prepare_reference(self, m: mujoco.MjModel, d: mujoco.MjData, cp, R, origin, x_loc,
-                           RG_loc) -> StepFrame:
-        """The rows (stage 4) by the readable functions (``mj_jacBodyCom`` per body)."""
-        Qw = origin + self._to_world_vec(R, np.asarray(cp.Q))
-        Pw = origin + self._to_world_vec(R, np.asarray(cp.P))
-        Tw = self._to_world_vec(R, np.asarray(cp.T))
-        nw = self._to_world_vec(R, np.asarray(cp.R)[:, 2, :])
-        R1w = self._to_world_vec(R, np.asarray(cp.R)[:, 0, :])
-        jp, jr = self._jacobians(m, d)
-        xipos = np.asarray(d.xipos)
-        rc = Qw - xipos[self.carrier_body]
-        rw = Qw - xipos[self.wheel_body]
-        jpc, jrc = jp[self._carrier_slot], jr[self._carrier_slot]
-        jpw, jrw = jp[self._wheel_slot], jr[self._wheel_slot]
-        Jn = point_rows(jpc, jrc, rc, nw[:, None, :])[:, 0, :]  # (n, nv) 1.14–1.15
-        cos_a = 1.0 / np.sqrt(1.0 + np.asarray(cp.tan_alpha) ** 2)
-        Jn_rate = Jn
-        if not self._straight:
-            Jn_rate = Jn + self._frame_rate_rows(m, d, cp, jpc, jrc, xipos, cos_a)
-        Jt = point_rows(jpw, jrw, rw, Tw[:, :2, :])  # (n, 2, nv) 1.27–1.28
-        Jsp = np.einsum("nj,njv->nv", Tw[:, 2, :], jrw)  # (n, nv) 1.29
-        Jc = np.concatenate([Jt, Jsp[:, None, :]], axis=1)  # (n, 3, nv)
-        qvel = np.asarray(d.qvel)
-        # forward speed of the wheel centre G (frozen point), along the rail R1 (1.27)
-        x_site = np.asarray(d.site_xpos)[self.site_ids]
-        # creepages for the saturation secant at the mid-step velocity (module docstring)
-        qv = self._mid_velocity(qvel)
-        vG = point_rows(jpc, jrc, x_site - xipos[self.carrier_body], R1w[:, None, :])[:, 0] @ qv
-        vQ = np.einsum("nkv,v->nk", Jt, qv)
-        omega3 = Jsp @ qv
-        out = self._step_frame
-        _frame_geometry(out, cp, R, origin, x_loc, RG_loc, Qw, Pw, Tw, nw)
-        out.Jn, out.Jn_rate, out.cos_a, out.Jc, out.qvel, out.Jc_qvel = (
-            Jn, Jn_rate, cos_a, Jc, qvel, None)
-        out.rc, out.rw, out.jpc, out.jrc, out.jpw, out.jrw = rc, rw, jpc, jrc, jpw, jrw
-        out.vQ_mid, out.omega3_mid, out.vG_mid, out.creep_world = vQ, omega3, vG, None
+        # dφ/ds at each wheel (n,), None where not evaluated
+        out, self._droll = self._rows_stage(self._main_rows_model, m, d, cp, R, origin, x_loc,
+                                            RG_loc, self._mid_velocity, self.s_hint,
+                                            self._frame_R, self._packed_now)
         self._creep_stage(self._creep_model, out, self.normal_prev)
         return out
-
-    def _prepare_fast(self, m, d, cp, R, origin, x_loc, RG_loc):
-        """:meth:`_prepare` with all rows from one compiled call (:mod:`_solver_jit`)."""
-        n = self.n
-        g = self._geo if self._geo_ready() else None
-        if g is None:
-            return self._prepare_fast_numpy(m, d, cp, R, origin, x_loc, RG_loc)
-        Qw = np.empty((n, 3))
-        Pw = np.empty((n, 3))
-        Tw = np.empty((n, 3, 3))
-        Rw = np.empty((n, 3, 3))
-        cos_a = np.empty(n)
-        now = self._packed_now  # (ContactPoint, its packed rows) of this step's search
-        if now is None or now[0] is not cp:
-            return self._prepare_fast_numpy(m, d, cp, R, origin, x_loc, RG_loc)
-        packed = now[1]
-        qvel = d.qvel.copy()
-        qv = self._mid_velocity(qvel)
-        vel = np.empty(5 * n)
-        vel_mid = np.empty(5 * n)
-        v_mat = np.empty((n, 3))
-        omega = np.empty((n, 3))
-        curv = np.empty((3, n))
-        # x_site: the wheel centres G gathered by _geometry_fast this step
-        _jit.prepare_rows_kernel(packed, R, origin, g.x_site, self._frame_R, d.cdof,
-                                 d.subtree_com, self._tree[0], self._row_body, self._row_rot,
-                                 qvel, qv, Qw, Pw, Tw, Rw, cos_a, self._row_pt, self._row_dir,
-                                 self._rows, vel, vel_mid, v_mat, omega, curv,
-                                 *self._row_chains)
-        nw = Rw[:, 2]
-        rows = self._rows
-        Jn = rows[:n]
-        Jc = rows[n: 4 * n].reshape(n, 3, -1)
-        Jn_rate = Jn
-        if not (self._straight or g.const_roll):
-            s2, roll2 = g.s2, g.roll2
-            s = self.s_hint
-            np.add(s, FRAME_RATE_DS, out=s2[:n])
-            np.subtract(s, FRAME_RATE_DS, out=s2[n:])
-            if not self.vehicle.track.alignment.roll_into(s2, roll2):
-                roll2[:] = self.vehicle.track.alignment.roll_at(s2)
-            droll = (roll2[:n] - roll2[n:]) / (2 * FRAME_RATE_DS)
-            self._droll = droll
-            if droll.any():
-                Q_loc = cp.Q
-                dh_ds = -droll * (Q_loc[:, 1] + cp.tan_alpha * Q_loc[:, 2])
-                Jn_rate = Jn + (dh_ds * cos_a)[:, None] * rows[5 * n:]
-        # (the lever arms Q − xipos are formed in apply_contact_kernel)
-        out = self._step_frame
-        _frame_geometry(out, cp, R, origin, x_loc, RG_loc, Qw, Pw, Tw, nw)
-        out.Jn, out.Jn_rate, out.cos_a, out.Jc, out.qvel, out.Jc_qvel = (
-            Jn, Jn_rate, cos_a, Jc, qvel, vel[n: 4 * n])
-        out.rc = out.rw = out.jpc = out.jrc = out.jpw = out.jrw = None
-        vc = vel_mid[n: 4 * n].reshape(n, 3)
-        out.vQ_mid, out.omega3_mid, out.vG_mid = vc[:, :2], vc[:, 2], vel_mid[4 * n:]
-        out.creep_world = (v_mat, omega, curv)
-        self._creep_stage(self._creep_model, out, self.normal_prev)
-        return out
-
-    def _prepare_fast_numpy(self, m, d, cp, R, origin, x_loc, RG_loc):
-        """:meth:`_prepare_fast` where the packed geometry path does not apply (a custom
-        geometry or the numpy backend)."""
-        n = self.n
-        Q_loc = np.asarray(cp.Q)
-        Rr = np.asarray(cp.R)
-        Qw = origin + self._to_world_vec(R, Q_loc)
-        Pw = origin + self._to_world_vec(R, np.asarray(cp.P))
-        Tw = self._to_world_vec(R, np.asarray(cp.T))
-        Rw = self._to_world_vec(R, Rr)  # rows R1, R2, R3 of {R}, world
-        nw = Rw[:, 2]
-        xipos = d.xipos
-        x_site = d.site_xpos[self.site_ids]
-        pt, dr = self._row_pt, self._row_dir
-        pt[:n] = Qw
-        pt[n: 4 * n] = np.repeat(Qw, 3, axis=0)
-        pt[4 * n:] = np.concatenate([x_site, x_site])
-        dr[:n] = nw
-        dr[n: 4 * n] = Tw.reshape(3 * n, 3)
-        dr[4 * n: 5 * n] = Rw[:, 0]
-        dr[5 * n:] = self._frame_R[:, 0, :]
-        rows = self._point_rows_fast(d, self._row_body, pt, dr, self._row_rot, self._rows)
-        qvel = d.qvel.copy()
-        Jn = rows[:n]
-        Jc = rows[n: 4 * n].reshape(n, 3, -1)
-        cos_a = 1.0 / np.sqrt(1.0 + np.asarray(cp.tan_alpha) ** 2)
-        vel = rows[: 5 * n] @ qvel
-        Jn_rate = Jn
-        if not self._straight:
-            s = np.asarray(self.s_hint)
-            ds = FRAME_RATE_DS
-            roll = self.vehicle.track.alignment.roll_at(np.concatenate([s + ds, s - ds]))
-            droll = (roll[:n] - roll[n:]) / (2 * ds)
-            self._droll = droll
-            if np.any(droll):
-                dh_ds = -droll * (Q_loc[:, 1] + np.asarray(cp.tan_alpha) * Q_loc[:, 2])
-                Jn_rate = Jn + (dh_ds * cos_a)[:, None] * rows[5 * n:]
-        qv = self._mid_velocity(qvel)
-        vel_mid = vel if qv is qvel else rows[: 5 * n] @ qv
-        vc = vel_mid[n: 4 * n].reshape(n, 3)
-        out = self._step_frame
-        _frame_geometry(out, cp, R, origin, x_loc, RG_loc, Qw, Pw, Tw, nw)
-        out.Jn, out.Jn_rate, out.cos_a, out.Jc, out.qvel, out.Jc_qvel = (
-            Jn, Jn_rate, cos_a, Jc, qvel, vel[n: 4 * n])
-        out.rc, out.rw = Qw - xipos[self.carrier_body], Qw - xipos[self.wheel_body]
-        out.jpc = out.jrc = out.jpw = out.jrw = None
-        out.vQ_mid, out.omega3_mid, out.vG_mid = vc[:, :2], vc[:, 2], vel_mid[4 * n:]
-        out.creep_world = None
-        self._creep_stage(self._creep_model, out, self.normal_prev)
-        return out
-
-    def _frame_rate_rows(self, m, d, cp, jpc, jrc, xipos, cos_a) -> np.ndarray:
-        """The part of the gap rate that comes from the local track frame following the wheel
-        (§1.2.2): moving forward by ds rolls {IC} by φ'(s) ds on a cant ramp, which changes the
-        local coordinates of Q by φ' (0, u3, −u2) ds and h1 by −φ' (u2 + tan α u3) ds. Its row,
-        (∂h1/∂s) cos α · IC1ᵀ J_G, joins J_n in the velocity constraint (the force stays along
-        the rail normal). Zero on straight track and constant-cant curves."""
-        s = np.asarray(self.s_hint)
-        ds = FRAME_RATE_DS
-        _, _, _, roll = self.vehicle.track.centreline(np.concatenate([s + ds, s - ds]))
-        n = s.size
-        droll = (roll[:n] - roll[n:]) / (2 * ds)
-        self._droll = droll
-        if not np.any(droll):
-            return 0.0
-        u = np.asarray(cp.Q)  # local coordinates relative to C
-        dh_ds = -droll * (u[:, 1] + np.asarray(cp.tan_alpha) * u[:, 2])
-        x_site = np.asarray(d.site_xpos)[self.site_ids]
-        t1 = self._frame_R[:, 0, :]
-        Js = point_rows(jpc, jrc, x_site - xipos[self.carrier_body], t1[:, None, :])[:, 0, :]
-        return (dh_ds * cos_a)[:, None] * Js
 
     def _velocity_map_used(self, m: mujoco.MjModel) -> bool:
         """:func:`velocity_map_used`, cached on what it reads (integrator, disable flags,
@@ -1269,164 +1091,55 @@ class WheelRailSolver:
     def _solve_system(self, pre: StepFrame, a0, H, P, h: float, engaged: np.ndarray,
                       qvel: np.ndarray, fixed_normal: np.ndarray | None = None,
                       extra: tuple | None = None):
-        """Solve for λ (engaged wheels) and F of all wheels.
+        """Solve for λ (engaged wheels) and F of all wheels (stage 8, the version bound in
+        :mod:`wheelrail_mj.layer.active_set`).
 
         ``extra``: more normal rows held at h1 = 0 (the second contacts of two-point pairs):
         (J (m, nv), J_rate (m, nv), gap (m,) normal distance [m], body (m,) int) of the rows
         taking part. Returns (λ (n,), F (n,3), λ_extra (m,)).
         """
-        if self._fast:
-            return self._solve_system_fast(pre, a0, H, P, h, engaged, qvel, fixed_normal,
-                                           extra)
-        return _solve.solve_system_numpy(self.n, self.options, self._theta_min,
-                                         self._creep_stiffness, pre, a0, H, P, h, engaged,
-                                         qvel, fixed_normal, extra)
-
-    def _solve_indices(self, engaged: np.ndarray) -> tuple:
-        """The sparse solve's index arrays of an engaged pattern (its normal rows, the rows'
-        bodies, force-row and rate-row indices), made once per pattern (it rarely changes)."""
-        key = engaged.tobytes()
-        ix = self._solve_idx.get(key)
-        if ix is None:
-            if len(self._solve_idx) > 64:  # bounded: a run visits a handful of patterns
-                self._solve_idx.clear()
-            n = self.n
-            idx_n = np.flatnonzero(engaged)
-            ix = self._solve_idx[key] = (
-                idx_n, np.concatenate([self.carrier_body[idx_n], self._row_body[n: 4 * n]]),
-                np.concatenate([idx_n, self._creep_rows]),
-                np.concatenate([np.arange(idx_n.size), self._no_rate[idx_n.size:]]))
-        return ix
-
-    def _solve_system_fast(self, pre: StepFrame, a0, M, use_damping, h: float, engaged: np.ndarray,
-                           qvel: np.ndarray, fixed_normal: np.ndarray | None = None,
-                           extra: tuple | None = None):
-        """:meth:`_solve_system` as one compiled call (H assembled from MuJoCo's sparse rows)."""
-        n = self.n
-        d = self._data
-        Jn, Jc = pre.Jn, pre.Jc
-        nv = qvel.shape[0]
-        cont = engaged if fixed_normal is None else np.zeros(n, dtype=bool)
-        in_contact = engaged if fixed_normal is None else fixed_normal > 0
-        ix = self._solve_indices(cont)
-        idx_n = ix[0]
-        mx = 0 if extra is None else extra[2].size
-        kn = idx_n.size + mx
-        E = np.empty((n, 3, 3))
-        b_normal = np.empty(kn)
-        # E = ε C / V (zero off contact), b = −β g / h: one compiled call
-        _jit.solve_inputs_kernel(np.ascontiguousarray(in_contact), bool(self.options.creep),
-                                 pre.eps, pre.speed, pre.C, pre.cp.gap,
-                                 pre.cos_a, idx_n, _NO_GAP if extra is None else extra[2],
-                                 float(self.options.beta), float(h), E, b_normal)
-        nefc = d.nefc
-        if self.sparse_solve:
-            rownnz, rowadr, colind, dofpar, doftree, ntree = self._Mlayout
-            row_body = ix[1]
-            # the shortcut needs MuJoCo's whole response: only equality rows (no active set)
-            short = self.euler_shortcut and fixed_normal is None and d.nefc == d.ne
-            # rows by index into the (6n, nv) row buffer (no copies: linear in the train)
-            f_idx = ix[2]
-            f_src = self._rows
-            r_src = pre.Jn_rate
-            r_idx = self._no_rate if r_src is Jn else ix[3]
-            if r_src is not Jn:
-                r_src = np.ascontiguousarray(r_src[idx_n])
-            if mx:
-                # two-point pairs: their rows after the main normal rows (a copy of the
-                # buffer, only on the steps that have second contacts)
-                f_src = np.concatenate([self._rows, extra[0]])
-                f_idx = np.concatenate([idx_n, 6 * n + np.arange(mx), self._creep_rows])
-                row_body = np.concatenate([self.carrier_body[idx_n], extra[3],
-                                           self._row_body[n: 4 * n]])
-                if r_src is Jn and extra[1] is extra[0]:
-                    r_idx = np.full(kn + 3 * n, -1, dtype=np.int64)
-                else:
-                    base = r_src if r_src is not Jn else Jn[idx_n]
-                    r_src = np.ascontiguousarray(np.concatenate([base, extra[1]]))
-                    r_idx = np.concatenate([np.arange(kn), np.full(3 * n, -1)]).astype(np.int64)
-            sol, dq = _sp.solve_system_chain(
-                d.qLD, d.qLDiagInv, d.M, rownnz, rowadr, colind, dofpar, doftree, ntree,
-                nefc, self._sparse, d.efc_J_rownnz, d.efc_J_rowadr, d.efc_J_colind, d.efc_J,
-                d.efc_D, d.efc_state, _QUADRATIC, self._damping, bool(use_damping), float(h),
-                a0, qvel, f_src, f_idx, r_src, r_idx[: f_idx.size], row_body,
-                *self._chains, kn, b_normal, E,
-                bool(self.options.implicit_creep), pre.Jc_qvel, self._theta_min, short,
-                d.efc_force, self._solve_a0, d.qacc_smooth, d.efc_aref, self._creep_stiffness)
-            if self._solve_a0:
-                d.efc_state[:nefc] = _QUADRATIC
-            self._qacc_next = (dq if self._solve_a0 else a0 + dq) if short else None
-            lam = np.zeros(n)
-            lam[idx_n] = sol[: idx_n.size]
-            return lam, sol[kn:].reshape(n, 3), sol[idx_n.size: kn]
-        Jc2 = Jc.reshape(3 * n, nv)
-        Jx = np.zeros((0, nv)) if extra is None else extra[0]
-        Jxr = np.zeros((0, nv)) if extra is None else extra[1]
-        Jall = np.concatenate([Jn[idx_n], Jx, Jc2], axis=0)
-        Jrow = np.concatenate([pre.Jn_rate[idx_n], Jxr, Jc2], axis=0)
-        sol = _jit.solve_system_kernel(
-            M.copy(), nefc, self._sparse, d.efc_J_rownnz, d.efc_J_rowadr, d.efc_J_colind,
-            d.efc_J, d.efc_D, d.efc_state, _QUADRATIC, self._damping, bool(use_damping),
-            float(h), a0, qvel, Jall, Jrow, kn, b_normal, E,
-            bool(self.options.implicit_creep), pre.Jc_qvel, self._theta_min,
-            self._creep_stiffness)
-        lam = np.zeros(n)
-        lam[idx_n] = sol[: idx_n.size]
-        return lam, sol[kn:].reshape(n, 3), sol[idx_n.size: kn]
-
-    def _solve_common_fast(self, pre: StepFrame, a0, use_damping, h: float, act: np.ndarray):
-        """:meth:`_solve_system_fast` of the common step (main rows ``act`` only, no fixed
-        normal forces, no second contacts, the sparse solve) as one compiled call
-        (:func:`_solver_sparse.solve_common`). Returns (λ (n,), F (n, 3), whether a row of
-        ``act`` pulls)."""
-        n = self.n
-        d = self._data
-        ix = self._solve_indices(act)
-        idx_n, row_body, f_idx, r_idx = ix
-        Jn = pre.Jn
-        r_src = pre.Jn_rate
-        if r_src is Jn:
-            r_idx = self._no_rate
-        else:
-            r_src = np.ascontiguousarray(r_src[idx_n])
-        # the shortcut needs MuJoCo's whole response: only equality rows (no active set)
-        short = self.euler_shortcut and d.nefc == d.ne
-        rownnz, rowadr, colind, dofpar, doftree, ntree = self._Mlayout
-        lam = np.empty(n)
-        F = np.empty((n, 3))
-        opt = self.options
-        dq, negative = _sp.solve_common(
-            act, bool(opt.creep), pre.eps, pre.speed, pre.C, pre.cp.gap,
-            pre.cos_a, idx_n, float(opt.beta),
-            d.qLD, d.qLDiagInv, d.M, rownnz, rowadr, colind, dofpar, doftree, ntree,
-            d.nefc, self._sparse, d.efc_J_rownnz, d.efc_J_rowadr, d.efc_J_colind, d.efc_J,
-            d.efc_D, d.efc_state, _QUADRATIC, self._damping,
-            bool(use_damping), float(h), a0, pre.qvel, self._rows,
-            f_idx, r_src, r_idx[: f_idx.size], row_body, *self._chains,
-            bool(opt.implicit_creep), pre.Jc_qvel, self._theta_min, short, d.efc_force,
-            self._solve_a0, d.qacc_smooth, d.efc_aref, self._creep_stiffness, lam, F)
-        self._qacc_next = (dq if self._solve_a0 else a0 + dq) if short else None
-        return lam, F, negative
+        sm = self._solve_model
+        return sm.system(sm, self._data, pre, a0, H, P, h, engaged, qvel, fixed_normal, extra)
 
     def _inner_equality(self, m: mujoco.MjModel, d: mujoco.MjData) -> StepContact:
+        """The equality normal mode's step: the fixed sequence of the stages
+        (docs/architecture.md, "The stages of one step")."""
         h = m.opt.timestep
         self._flange_apply = None
-        pre = self._prepare(m, d)
+        pre = self._prepare(m, d)  # stages 1–5: frames, search, selection, rows, creep terms
         cp = pre.cp
         gap = np.asarray(cp.gap)
-        sec = self._second_rows(m, d, pre)
-        (Ff, FNf, wf), ft2, (a0, H, P), (lam, F, active, lam2, active2) = self._joint_solve(
-            m, d, pre, sec, h)
-        touching = active.copy()
-        if sec is not None:
-            touching[sec["wheel"][active2]] = True
-        # a wheel lifts when neither of its contacts carries (a tread released while its
-        # flange carries is a one-point contact, not a lift)
+        sec = self._second_rows(m, d, pre)  # stages 3–4: the two-point pairs' second rows
+        # stages 6–8: explicit forces, MuJoCo's response, the unilateral solve
+        (Ff, FNf, wf), ft2, maps, solved = self._joint_solve(m, d, pre, sec, h)
+        # stage 11 (lifts, landings) and the on_lift policy
+        (lam, F, active, lam2, active2), lifting = self._lift_policy(d, pre, sec, maps, h,
+                                                                     solved, gap)
+        self._check_derail(d, gap, _events.climb_check_w(cp.w, sec, active2))  # stage 11
+        # stage 9: the solved forces into MuJoCo, the records
+        Ff, FNf, wf = self._solved_forces(d, pre, lam, F, sec, lam2, ft2, Ff, FNf, wf)
+        # λ of the carrying rows: the jump tracking's reference and the next Hertz load (one
+        # array, neither writes into it)
+        lam_on = np.where(active, lam, 0.0)
+        self._track_jumps(d, pre, lam_on, sec)  # stage 10
+        if not self.frozen:
+            self.normal_prev = lam_on
+        return self._record(pre, lam, F, Ff, FNf, wf, lifting, gap)
+
+    def _lift_policy(self, d: mujoco.MjData, pre: StepFrame, sec: dict | None, maps: tuple,
+                     h: float, solved: tuple, gap: np.ndarray) -> tuple:
+        """The wheels that lift or land this step (their events), the run's ``on_lift`` policy
+        (``"stop"``: keep the lifting wheels' tension solution for this last step and end the
+        run), the engaged set and ``in_contact`` for the next step; ``gap`` (n,) [m] the main
+        contacts' gaps h1 of this step (the landing events' value). Returns ((λ, F, active, λ2,
+        active2), lifting (n,) bool)."""
+        lam, F, active, lam2, active2 = solved
+        touching, lifting = _events.contact_transitions(active, sec, active2, self.in_contact)
         was = self.in_contact
-        lifting = was & ~touching
         any_lift = bool(lifting.any())
         if any_lift and self.options.on_lift == "stop":
             # keep the wheel's (tension) solution for this last step and end the run
+            a0, H, P = maps
             active = active | lifting
             d.efc_force[: d.nefc] = self._efc_force0
             extra = None if sec is None else _selection.extra_rows(sec, active2)
@@ -1442,20 +1155,7 @@ class WheelRailSolver:
                                                   touching & ~was, self._lift_lambda, gap)
         self.engaged = active
         self.in_contact = touching
-        w_check = np.asarray(cp.w)
-        if sec is not None:
-            # flange climb is judged on the flange-side point where it carries
-            w_check = w_check.copy()
-            w_check[sec["wheel"][active2]] = sec["w"][active2]
-        self._check_derail(d, gap, w_check)
-        Ff, FNf, wf = self._solved_forces(d, pre, lam, F, sec, lam2, ft2, Ff, FNf, wf)
-        # λ of the carrying rows: the jump tracking's reference and the next Hertz load (one
-        # array, neither writes into it)
-        lam_on = np.where(active, lam, 0.0)
-        self._track_jumps(d, pre, lam_on, sec)
-        if not self.frozen:
-            self.normal_prev = lam_on
-        return self._record(pre, lam, F, Ff, FNf, wf, lifting, gap)
+        return (lam, F, active, lam2, active2), lifting
 
     def _joint_solve(self, m: mujoco.MjModel, d: mujoco.MjData, pre: StepFrame, sec: dict | None,
                      h: float) -> tuple:
@@ -1511,133 +1211,14 @@ class WheelRailSolver:
     def _active_set(self, d: mujoco.MjData, pre: StepFrame, a0, H, P, h: float,
                     candidate: np.ndarray, sec: dict | None = None,
                     cand2: np.ndarray | None = None):
-        """The unilateral normal contact of (1.4): which candidate rows hold h1 = 0 this step.
-
-        The rows (main contacts, then the second contacts of two-point pairs) satisfy the LCP
-        λ ≥ 0, w = J v⁺ + β g / h ≥ 0, λ w = 0. Solved by principal pivoting with solves only
-        (no Delassus matrix is formed): start from the rows that carried last step, drop
-        every row with λ < 0 and re-solve; once all λ ≥ 0, test the inactive candidate rows
-        one at a time, least index first (Murty's rule): a row whose activation gives it
-        λ > 0 would have w < 0 inactive (for one row the two are equivalent: w = −S λ with
-        its Schur complement S > 0), so it joins and the loop goes on. Every solve either
-        drops rows or adds one that must carry; the loop is bounded by
-        :data:`LCP_MAX_SOLVES_PER_ROW` solves per row, after which the last solution with all
-        λ ≥ 0 is kept. A released wheel approaching its rail is a candidate
-        (:func:`wheelrail_mj.layer.selection.contact_candidates`): it lands at g = 0 in the
-        step its gap would close.
-
-        Returns (λ (n,), F (n, 3), active (n,) bool, λ₂ (m,), active₂ (m,) bool) (m: the
-        paired wheels of ``sec``); ``self._lift_lambda`` keeps each dropped main row's λ [N].
-        """
-        n = self.n
-        m2 = 0 if sec is None else sec["wheel"].size
-        gap = np.asarray(pre.cp.gap)
-        cand = candidate  # (not written below: the loop's sets are act, trial, tested)
-        act = candidate & (self.engaged | (gap <= 0))
-        if m2:
-            cand = np.concatenate([cand, cand2])
-            carried = self.second_prev[sec["wheel"]] > 0
-            act = np.concatenate([act, cand2 & (carried | (sec["gap"] <= 0))])
-        self._lift_lambda = np.zeros(n)
-        # the sparse Euler shortcut updates MuJoCo's efc_force in place: restore it per pass
-        f0 = self._efc_force0 = d.efc_force[: d.nefc].copy()
-        if m2 == 0 and not (cand & ~act).any():
-            # the common step: every candidate carried last step; done if all still push
-            if self._fast and self.sparse_solve:
-                lam, F, negative = self._solve_common_fast(pre, a0, P, h, act)
-            else:
-                lam, F, _ = self._solve_system(pre, a0, H, P, h, act, pre.qvel)
-                negative = (act & (lam < 0)).any()
-            if not negative:
-                return lam, F, act, _NO_SECOND_F, _NO_SECOND_B
-            d.efc_force[: d.nefc] = f0
-        elif m2 and self._two_point_common and not (cand & ~act).any():
-            # the two-point common step: every candidate row (main and second) carried last
-            # step. The loop below would solve this set once, find nothing pending and keep
-            # that solution: the same solve and test, without its bookkeeping (the loop runs
-            # from here where a row pulls)
-            extra = _selection.extra_rows(sec, act[n:])
-            lam, F, lx = self._solve_system(pre, a0, H, P, h, act[:n], pre.qvel,
-                                            extra=extra)
-            if not ((act[:n] & (lam < 0)).any() or (lx < 0).any()):
-                lam2 = np.zeros(m2)
-                lam2[act[n:]] = lx
-                return lam, F, act[:n], lam2, act[n:]
-            d.efc_force[: d.nefc] = f0
-        tested = np.zeros(n + m2, dtype=bool)
-        best = None
-        for _ in range(LCP_MAX_SOLVES_PER_ROW * (n + m2) + 2):
-            extra = None if m2 == 0 else _selection.extra_rows(sec, act[n:])
-            lam, F, lx = self._solve_system(pre, a0, H, P, h, act[:n], pre.qvel,
-                                            extra=extra)
-            lam_all = np.zeros(n + m2)
-            lam_all[:n] = lam
-            if m2:
-                lam_all[n:][act[n:]] = lx
-            neg = act & (lam_all < 0)
-            if neg.any():
-                self._lift_lambda[neg[:n]] = lam[neg[:n]]
-                act = act & ~neg
-                tested[:] = False
-                d.efc_force[: d.nefc] = f0
-                continue
-            best = (lam, F, lam_all[n:].copy(), act.copy(),
-                    None if self._qacc_next_or_none() is None else self._qacc_next.copy(),
-                    d.efc_force[: d.nefc].copy())
-            pending = np.flatnonzero(cand & ~act & ~tested)
-            if pending.size and self._qacc_next_or_none() is not None:
-                # screen by the solution's own velocity (the Euler shortcut knows its qacc):
-                # only rows whose w = J v⁺ + β g / h comes near 0 get a trial solve
-                screened = self._lcp_screen(pre, sec, pending, h)
-                tested[pending[screened]] = True
-                pending = pending[~screened]
-            if pending.size == 0:
-                break
-            i = pending[0]
-            trial = act.copy()
-            trial[i] = True
-            extra = None if m2 == 0 else _selection.extra_rows(sec, trial[n:])
-            d.efc_force[: d.nefc] = f0
-            lam_t, F_t, lx_t = self._solve_system(pre, a0, H, P, h, trial[:n], pre.qvel,
-                                                  extra=extra)
-            lam_i = lam_t[i] if i < n else lx_t[np.count_nonzero(trial[n: i])]
-            if lam_i > 0:
-                act = trial
-                tested[:] = False
-            else:
-                tested[i] = True
-            d.efc_force[: d.nefc] = f0
-        if best is None:  # no all-nonnegative set within the bound: every row released
-            act = np.zeros(n + m2, dtype=bool)
-            extra = None
-            lam, F, _ = self._solve_system(pre, a0, H, P, h, act[:n], pre.qvel)
-            best = (lam, F, np.zeros(m2), act, self._qacc_next_or_none(),
-                    d.efc_force[: d.nefc].copy())
-        lam, F, lam2, act, qn, ef = best
-        if hasattr(self, "_qacc_next"):
-            self._qacc_next = qn
-        d.efc_force[: d.nefc] = ef
-        return lam, F, act[:n], lam2, act[n:]
-
-    def _lcp_screen(self, pre: StepFrame, sec: dict | None, rows: np.ndarray, h: float
-                    ) -> np.ndarray:
-        """(k,) bool: inactive candidate rows (indices: main rows < n, then second rows) whose
-        w = J v⁺ + β g / h at the current solution's v⁺ ≈ v + h qacc is above
-        :data:`LCP_SCREEN_SPEED`: they stay inactive without a trial solve. (v⁺ leaves out the
-        integrator's implicit damping, O(h² D/M qacc) ≪ the margin for a railway vehicle's
-        suspension.)"""
-        n = self.n
-        v_plus = pre.qvel + h * self._qacc_next
-        gap = np.asarray(pre.cp.gap) * pre.cos_a
-        w = np.empty(rows.size)
-        main = rows < n
-        if main.any():
-            i = rows[main]
-            w[main] = pre.Jn_rate[i] @ v_plus + self.options.beta * gap[i] / h
-        if (~main).any():
-            j = rows[~main] - n
-            w[~main] = sec["J_rate"][j] @ v_plus + self.options.beta * sec["gap"][j] / h
-        return w > LCP_SCREEN_SPEED
+        """The unilateral normal contact of (1.4) (stage 8,
+        :func:`wheelrail_mj.layer.active_set.active_set`). Returns (λ (n,), F (n, 3), active
+        (n,) bool, λ₂ (m,), active₂ (m,) bool) (m: the paired wheels of ``sec``);
+        ``self._lift_lambda`` keeps each dropped main row's λ [N]."""
+        out, self._lift_lambda, self._efc_force0 = _active.active_set(
+            self._solve_model, d, pre, a0, H, P, h, candidate, self.engaged, self.second_prev,
+            self._two_point_common, sec, cand2)
+        return out
 
     def _qacc_next_or_none(self) -> np.ndarray | None:
         return getattr(self, "_qacc_next", None)
@@ -1749,21 +1330,8 @@ class WheelRailSolver:
         first = _contact_mode.inject_contacts(m, d, pre, sec, inj2, gap * cosa, g_world,
                                               g_wheel, h)
         _contact_mode.frame_rate_aref(d, pre, first, sec, inj2, self._straight)
-        # Where MuJoCo's own pre-creep solve has the same contacts carrying as the joint solve,
-        # its rows in H predict its own final solve exactly: the creep comes from that (a
-        # contact jump then resolves as MuJoCo resolves it; the joint solve's hard rows differ
-        # there by Euler's damping map, 3 % of the lateral motion at 0.3 v_c). Where the sets
-        # differ (a flange only the creep presses), the joint solve's creep forces are used.
-        a0, H, P = self._a0_and_maps(m, d, h, injected_from=first)
-        N_all = self._contact_normal_forces(d, first)
-        joint = active if sec is None else np.concatenate([active, act2[inj2]])
-        if np.array_equal(N_all > 0, joint):
-            _l, F, _ = self._solve_system(pre, a0, H, P, h, np.zeros(self.n, dtype=bool),
-                                          pre.qvel, fixed_normal=np.maximum(N_all[: self.n],
-                                                                               1e-9))
-        else:
-            F = F_joint
-        self._apply(d, pre, np.zeros(self.n), F)
+        F = self._contact_mode_creep(m, d, pre, sec, inj2, first, active, act2, F_joint, h)
+        self._apply(d, pre, np.zeros(self.n), F)  # stage 9: F only (MuJoCo's own normals)
         N_now = np.zeros(self.n)  # MuJoCo's normal forces are read after mj_step2 (step)
         self._contact_first = first
         # the second contacts' records are completed after mj_step2 (step), with MuJoCo's
@@ -1772,6 +1340,29 @@ class WheelRailSolver:
         self._contact_jump_pre = pre  # the jump tracking needs MuJoCo's normal forces (step)
         # the normal force is MuJoCo's solution with the creep forces present: read after step2
         return self._record(pre, N_now, F, Ff, FNf, wf, np.zeros(self.n, dtype=bool), gap)
+
+    def _contact_mode_creep(self, m: mujoco.MjModel, d: mujoco.MjData, pre: StepFrame,
+                            sec: dict | None, inj2: np.ndarray, first: int,
+                            active: np.ndarray, act2: np.ndarray, F_joint: np.ndarray,
+                            h: float) -> np.ndarray:
+        """The contact normal mode's creep forces F (n, 3) of its final contact set (stages
+        7–8 again, with the contacts injected from MuJoCo's contact ``first`` on).
+
+        Where MuJoCo's own pre-creep solve has the same contacts carrying as the joint solve,
+        its rows in H predict its own final solve exactly: the creep comes from that (a
+        contact jump then resolves as MuJoCo resolves it; the joint solve's hard rows differ
+        there by Euler's damping map, 3 % of the lateral motion at 0.3 v_c). Where the sets
+        differ (a flange only the creep presses), the joint solve's creep forces ``F_joint``
+        are used."""
+        a0, H, P = self._a0_and_maps(m, d, h, injected_from=first)
+        N_all = self._contact_normal_forces(d, first)
+        joint = active if sec is None else np.concatenate([active, act2[inj2]])
+        if np.array_equal(N_all > 0, joint):
+            _l, F, _ = self._solve_system(pre, a0, H, P, h, np.zeros(self.n, dtype=bool),
+                                          pre.qvel, fixed_normal=np.maximum(N_all[: self.n],
+                                                                               1e-9))
+            return F
+        return F_joint
 
     @staticmethod
     def _contact_normal_forces(d: mujoco.MjData, first: int) -> np.ndarray:
@@ -1800,24 +1391,6 @@ def armature_free_tolerance(m: mujoco.MjModel) -> float:
     return tol * free / mi
 
 
-_NO_GAP = np.zeros(0)  # no extra rows (solve_inputs_kernel)
-
-
-def _frame_geometry(f: StepFrame, cp: Any, R: np.ndarray, origin: np.ndarray,
-                    x_loc: np.ndarray, RG_loc: np.ndarray, Qw: np.ndarray, Pw: np.ndarray,
-                    Tw: np.ndarray, nw: np.ndarray) -> None:
-    """The step frame's track-frame and contact-point fields."""
-    f.cp, f.R, f.origin, f.x_loc, f.RG_loc = cp, R, origin, x_loc, RG_loc
-    f.Qw, f.Pw, f.Tw, f.nw = Qw, Pw, Tw, nw
-
-
-def _extrapolated_hint(s: np.ndarray, s_prev: np.ndarray | None) -> np.ndarray:
-    """Warm start of the local-frame Newton: ``2 s − s_prev`` (the points move ~V h per step;
-    the linear extrapolation leaves ~a h², one Newton evaluation fewer than starting at s, the
-    same root to NEWTON_TOL); s itself where there is no previous step. A new array."""
-    if s_prev is None or s_prev.shape != s.shape:
-        return np.array(s, dtype=float)
-    return 2.0 * s - s_prev
 
 
 def _combined_shear(E_w, nu_w, E_r, nu_r) -> np.ndarray:
