@@ -21,6 +21,7 @@ from wheelrail_mj import _solver_jit as solver_jit
 from wheelrail_mj import solver as solver_mod
 from wheelrail_mj import track as track_mod
 from wheelrail_mj.layer import flange as flange_mod
+from wheelrail_mj.layer import pairing as pairing_mod
 from wheelrail_mj.layer import response as response_mod
 from wheelrail_mj.layer import rows as rows_mod
 from wheelrail_mj.simulation import Simulation
@@ -142,7 +143,7 @@ def breakdown() -> None:
         # flange kernel, the drive inside the step with its velocity-stage recomputation)
         T.wrap(track_mod.Alignment, "frames_into", "local track frames")
         T.wrap(track_mod.Alignment, "roll_into", "local track frames")
-        T.wrap(s, "_contact_at_packed", "geometry (contact search)")
+        T.wrap(pairing_mod, "contact_at_packed", "geometry (contact search)")
         if s._creep_model.plan is not None:
             T.wrap(s._creep_model, "plan", "mechanics (creep, Hertz, flange)")
         if s._creep_model.fused is not None:  # the creep terms as one call

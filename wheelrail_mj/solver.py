@@ -145,9 +145,7 @@ import numpy as np
 from wheelrail_mj import _solver_jit as _jit
 from wheelrail_mj import _solver_sparse as _sp
 from wheelrail_mj import gap_projection as _gp
-from wheelrail_mj import geometry as _geometry_mod
 from wheelrail_mj import second_contact as _sc
-from wheelrail_mj.kernels.layout import O_ANGLE, O_NCAND, O_VALID
 from wheelrail_mj.layer import active_set as _active
 from wheelrail_mj.layer import contact_mode as _contact_mode
 from wheelrail_mj.layer import contact_search as _search
@@ -155,6 +153,7 @@ from wheelrail_mj.layer import creep as _creep
 from wheelrail_mj.layer import events as _events
 from wheelrail_mj.layer import flange as _flange
 from wheelrail_mj.layer import forces as _forces
+from wheelrail_mj.layer import integrate as _integrate
 from wheelrail_mj.layer import jump as _jump
 from wheelrail_mj.layer import pairing as _pairing
 from wheelrail_mj.layer import records as _records
@@ -171,7 +170,7 @@ from wheelrail_mj.layer.contact_mode import (  # noqa: F401 - public here
     CONTACT_SOLREF_STEPS,
 )
 from wheelrail_mj.layer.events import LIFT_DERAIL_GAP, LiftEvent  # noqa: F401 - public here
-from wheelrail_mj.layer.frame import PackedGeometry, StepFrame
+from wheelrail_mj.layer.frame import PackedGeometry, StepFrame, packed_geometry
 from wheelrail_mj.layer.records import StepContact  # noqa: F401 - public here
 from wheelrail_mj.layer.response import (  # noqa: F401 - public here
     constrained_hessian,
@@ -186,7 +185,7 @@ from wheelrail_mj.layer.solve import (  # noqa: F401 - public here
     creep_theta,
     creep_theta_of,
 )
-from wheelrail_mj.layer.tread import FLANGE_ZONE_FRACTION
+from wheelrail_mj.layer.tread import FLANGE_ZONE_FRACTION  # noqa: F401 - public here
 
 # Velocity-level stabilisation gain β of h1 (1.4): the step's normal rows hold
 # J_n v⁺ = −β g / h. That is MuJoCo's reference acceleration J a = −b J v − k g integrated by
@@ -373,7 +372,6 @@ class WheelRailSolver:
             announce_compile([_jit.__file__, _sp.__file__, creep_fused.__file__],
                              "solver kernels", 25)
         self._setup_fast(m)
-        self._plan = self._mechanics_plan()
         self._straight = bool(getattr(v.track, "is_straight", False))
         if self._straight:
             fr = v.track.local_frame(np.array([[1.0, 0.2, 0.3]]))
@@ -389,12 +387,13 @@ class WheelRailSolver:
         self.flange_w_fixed = np.asarray(
             [_flange_w(wh, sg) for wh, sg in zip(v.wheels, v.side_sign, strict=True)], dtype=float
         )
-        self._creep_model = _creep.CreepModel(
-            n=self.n, vehicle=v, options=self.options, mechanics=self.mechanics, E=self._E,
-            nu=self._nu, G=self._G, nu_c=self._nu_c, plan=self._plan,
-            fused=self.__dict__.get("_creep_fused"),
-            plan_consts=self.__dict__.get("_plan_consts"),
-            plan_mu=self.__dict__.get("_plan_mu"), mech_out=self.__dict__.get("_mech_out"))
+        # the creep terms' model with the compiled mechanics plan where it applies (stage 5)
+        try:  # the creep terms as one compiled call (needs numba)
+            from wheelrail_mj.layer import creep_fused
+        except ImportError:  # pragma: no cover - the plan's separate calls
+            creep_fused = None
+        self._creep_model = _creep.creep_model(self.n, v, self.options, self.mechanics, self._E,
+                                               self._nu, self._G, self._nu_c, creep_fused)
         self._event_model = _events.event_model(v.names, v.side_sign, self.flange_tip_w)
         self._force_model = _forces.ForceModel(self.carrier_body, self.wheel_body)
         self._flange_model = _flange.FlangeModel(
@@ -404,7 +403,7 @@ class WheelRailSolver:
             point_rows=self._point_rows_fast, rows_body=self._fl_body, rows_dir=self._fl_dir,
             rows_rot=self._fl_rot, rows_out=self._fl_rows, geo=None)
         self._pair_model = _pairing.PairModel(n=self.n, surfaces=self.surfaces,
-                                              scratch=self._no_droll)
+                                              scratch=self._no_droll, geometry=self.geometry)
         self._tread_model = _tread.TreadModel(
             n=self.n, w_fixed=self.flange_w_fixed, side_sign=v.side_sign,
             geometry=self.geometry, surfaces=self.surfaces, geo=None)
@@ -513,6 +512,9 @@ class WheelRailSolver:
                                else _pairing.pair_possible_numpy)
         self._pairs_stage = _pairing.pairs_compiled if fast else _pairing.pairs_numpy
         self._pair_tail = _pairing.pair_tail_compiled if fast else _pairing.pair_tail_numpy
+        pm = self._pair_model
+        pm.possible, pm.pairs, pm.tail = self._pair_possible, self._pairs_stage, self._pair_tail
+        pm.geo, pm.geometry = self._flange_model.geo, self.geometry
         self._second_rows_model.geo = self._flange_model.geo
         self._main_rows_model.geo = self._flange_model.geo
         self._search_model.geo = self._flange_model.geo
@@ -522,6 +524,7 @@ class WheelRailSolver:
         self._creep_stage = (_creep.creep_terms_compiled
                              if fast and self._creep_model.plan is not None
                              else _creep.creep_terms_numpy)
+        self._advance_stage = _integrate.advance_compiled if fast else _integrate.advance_numpy
         _active.bind(self._solve_model, fast)
 
     def set_creep_scheme(self, scheme: str) -> None:
@@ -598,48 +601,11 @@ class WheelRailSolver:
         return g is not False
 
     def _geo_setup(self) -> Any:
-        """The packed path's buffers and constants (a dict), or False where it does not apply
-        (a geometry object without the packed entry points, or the numpy backend)."""
-        geo = self.geometry
-        if not (hasattr(geo, "solve_contact_packed") and hasattr(geo, "kernel_data")
-                and getattr(geo, "resolve_backend", lambda _b: "")(None) == "numba"):
-            return False
-        from wheelrail_mj.kernels import geometry_kernel as gk
-        from wheelrail_mj.mechanics import flange as flange_mod
-
-        n = self.n
-        v = self.vehicle
-        side = np.ascontiguousarray(np.asarray(v.side_sign, dtype=float))
-        wf = self.flange_w_fixed
-        alignment = getattr(v.track, "alignment", None)
-        return PackedGeometry(
-            gk=gk, kd=geo.kernel_data(self.surfaces),
-            # the search alternates between two output sets: the previous one is the warm start
-            bufs=[geo.new_packed(n), geo.new_packed(n)],
-            tread=geo.new_packed(n), fl=geo.new_packed(n),
-            side=side, has_wf=np.isfinite(wf), any_wf=bool(np.isfinite(wf).any()),
-            bound=np.ascontiguousarray(FLANGE_ZONE_FRACTION * wf * side),
-            w_sel=np.zeros(n), bad=np.zeros(n, dtype=np.bool_),
-            climbed=np.zeros(n, dtype=np.bool_), lifted=np.zeros(n, dtype=np.bool_),
-            w_fl=np.ascontiguousarray(np.where(np.isfinite(wf), wf, 0.0)),
-            frames=alignment if hasattr(alignment, "frames_into") else None,
-            # no cant ramp anywhere: the frame-rate rows are zero, the roll is not evaluated
-            const_roll=bool(getattr(alignment, "constant_roll", False)),
-            eye=np.broadcast_to(np.eye(3), (n, 3, 3)),
-            kap=np.zeros(n), roll=np.zeros(n), th=np.zeros(n), x_site=np.zeros((n, 3)),
-            s2=np.zeros(2 * n), roll2=np.zeros(2 * n),
-            # the flange law of mechanics.flange inlined (flange_kernel) unless replaced
-            fl_fused=bool(self.mechanics.flange_force is flange_mod.flange_force
-                          and np.isfinite(v.track.rail_lateral_stiffness)
-                          and v.track.rail_lateral_stiffness >= 0
-                          and np.isfinite(v.track.rail_lateral_damping)
-                          and v.track.rail_lateral_damping >= 0
-                          and np.all(np.asarray(v.mu, dtype=float) >= 0)),
-            v_reg=float(flange_mod.V_SLIP_REG),
-            mu=np.ascontiguousarray(np.broadcast_to(np.asarray(v.mu, dtype=float), (n,))),
-            site_ids=self.site_ids.astype(np.int64),
-            rootid=np.asarray(self.vehicle.model.body_rootid, dtype=np.int64),
-        )
+        """The packed path's buffers and constants, or False where it does not apply
+        (:func:`wheelrail_mj.layer.frame.packed_geometry`)."""
+        return packed_geometry(self.geometry, self.surfaces, self.vehicle, self.n,
+                               self.flange_w_fixed, self.site_ids,
+                               self.mechanics.flange_force)
 
     def _geometry_fast(self, d: mujoco.MjData):
         """:meth:`_geometry_numpy` on the packed arrays of the contact kernels (one compiled
@@ -677,21 +643,11 @@ class WheelRailSolver:
             f"t = {d.time:.6g} s (no contact point on both profiles)"
         )
 
-    def _contact_at_packed(self, x_loc: np.ndarray, RG_loc: np.ndarray, w: np.ndarray,
-                           out: tuple) -> np.ndarray:
-        """geometry.contact_at (numba) into the preallocated ``out``; returns its packed rows."""
-        g = self._geo
-        kd = g.kd
-        g.gk.contact_at_kernel(kd.pairs, kd.WC, kd.RC, x_loc, RG_loc, w, *out)
-        return out[0]
-
     def _pair_contacts(self, cp: Any, x_loc: np.ndarray, RG_loc: np.ndarray,
                        packed: np.ndarray | None = None) -> Any:
-        """Two-point contact (:mod:`wheelrail_mj.second_contact`): pair the search's two
-        least-gap minima, keeping identities; where the main contact is not the search's least
-        gap it is re-evaluated at its w (``contact_at``). ``packed``: the fast geometry's rows
-        behind ``cp`` (its fields are views of them): the main contact is then rewritten in
-        place and ``cp`` itself returned."""
+        """Two-point pairing (stage 3, :func:`wheelrail_mj.layer.pairing.pair_contacts`) and
+        the pairing state it keeps: the pairs, the second contacts' points, the λ histories
+        and engaged set a role switch carries over."""
         self._pairs = None
         if not self.options.two_point or self.frozen:
             self._pairs_prev = None
@@ -699,64 +655,14 @@ class WheelRailSolver:
         eligible = self._pair_eligible
         if eligible is None:
             eligible = self._pair_eligible = ~np.isfinite(self.flange_w_fixed)
-        pm = self._pair_model
-        if not eligible.any() or (self._pairs_prev is None
-                                  and not self._pair_possible(pm, cp, eligible)):
-            self._pairs_prev = None
-            return cp
-        pairs = self._pairs_stage(pm, cp, eligible, self._pairs_prev)
-        angle_m = angle_2 = w_least = None  # the tail's angle test only where pairs exist
-        rows_m = None
-        if pairs.has_second.any():
-            has = pairs.has_second
-            w2 = np.where(has, pairs.second_w, pairs.main_w)
-            if packed is not None:
-                g = self._geo
-                if g.pair_bufs is None:
-                    g.pair_bufs = (self.geometry.new_packed(self.n),
-                                      self.geometry.new_packed(self.n))
-                bm, b2 = g.pair_bufs
-                rows_m = self._contact_at_packed(x_loc, RG_loc, pairs.main_w, bm)
-                self._contact_at_packed(x_loc, RG_loc, w2, b2)
-                f2 = self._pair_unpacked(b2)
-                angle_m = rows_m[:, O_ANGLE]
-            else:
-                fm = self.geometry.contact_at(self.surfaces, x_loc, RG_loc, pairs.main_w)
-                f2 = self.geometry.contact_at(self.surfaces, x_loc, RG_loc, w2)
-                angle_m = np.asarray(fm.contact_angle)
+        cp, self._pairs, self._pairs_prev, f2, switched = _pairing.pair_contacts(
+            self._pair_model, cp, x_loc, RG_loc, eligible, self._pairs_prev, packed)
+        if f2 is not None:
             self._second_fp = f2
-            angle_2, w_least = f2.contact_angle, cp.w
-        pairs, switched, flags = self._pair_tail(pm, pairs, self._pairs_prev, angle_m, angle_2,
-                                                 w_least)
-        if flags & 2 and not self.frozen:
-            # the main contact continues last step's second one: its λ history and state
-            sp = self.second_prev.copy()
-            self.second_prev = np.where(switched, np.nan_to_num(self.normal_prev), sp)
-            self.normal_prev = np.where(switched, sp, self.normal_prev)
-            self.engaged = np.where(switched, sp > 0, self.engaged)
-        self._pairs_prev = pairs if flags & 1 else None
-        if not flags & 1:
-            return cp
-        self._pairs = pairs
-        if flags & 4:
-            if rows_m is not None:
-                packed[pairs.swapped] = rows_m[pairs.swapped]
-            else:
-                cp = _geometry_mod.replace_wheels(cp, fm, pairs.swapped)
+        if switched is not None:
+            self.normal_prev, self.second_prev, self.engaged = _pairing.switch_roles(
+                switched, self.normal_prev, self.second_prev, self.engaged)
         return cp
-
-    def _pair_unpacked(self, buf: tuple) -> Any:
-        """geometry.unpack_contact of the second contacts' packed buffer (``buf``: its rows and
-        candidate arrays, the same arrays every step): views made once, the two derived copies
-        (n_candidates, valid) refreshed, as :meth:`_unpacked`."""
-        g = self._geo
-        f2 = g.f2
-        if f2 is None or f2.candidate_w is not buf[1]:
-            f2 = g.f2 = self.geometry.unpack_contact(*buf)
-            return f2
-        object.__setattr__(f2, "n_candidates", buf[0][:, O_NCAND].astype(np.intp))
-        object.__setattr__(f2, "valid", buf[0][:, O_VALID] != 0.0)
-        return f2
 
     def _second_rows(self, m: mujoco.MjModel, d: mujoco.MjData, pre: StepFrame) -> dict | None:
         """The second contacts of this step's pairs: points, normals, gaps and rows.
@@ -825,19 +731,7 @@ class WheelRailSolver:
     def advance(self, m: mujoco.MjModel, d: mujoco.MjData) -> None:
         """MuJoCo's part of the step after :meth:`control`: ``mj_step2``, or, where the layer's
         solve already is MuJoCo's (``euler_shortcut``), ``mj_Euler`` on the layer's qacc."""
-        if self._qacc_next is not None and self._fast:
-            # mj_step2's constraint solve would return this qacc (see euler_shortcut); mj_Euler
-            # integrates K⁻¹ (qfrc_smooth + qfrc_constraint): both are brought to the new qacc
-            # (efc_force too, in the sparse solve)
-            mujoco.mj_fwdAcceleration(m, d)
-            d.qacc[:] = self._qacc_next
-            self._qacc_next = None
-            mujoco.mj_mulM(m, d, self._Mq, d.qacc)
-            d.qfrc_constraint[:] = self._Mq - d.qfrc_smooth
-            mujoco.mj_Euler(m, d)
-        else:
-            self._qacc_next = None
-            mujoco.mj_step2(m, d)
+        self._advance_stage(self._solve_model, m, d, self._Mq)
 
     def collect(self, m: mujoco.MjModel, d: mujoco.MjData) -> StepContact:
         """The step's contact state once MuJoCo's constraint solve of this step has run
@@ -1013,40 +907,6 @@ class WheelRailSolver:
         # each row's dof chain (CSR) for the products rows · qvel of prepare_rows_kernel
         self._row_chains = _jit.row_chains(self._row_body, self._tree[1], self._tree[2],
                                            self._tree[3], self._tree[4])
-
-    def _mechanics_plan(self):
-        """Helper G's fused mechanics kernel for the fast path, or None where it does not apply
-        (custom mechanics, per-wheel materials, a law without kernel, no numba)."""
-        from wheelrail_mj import mechanics as mech_mod
-
-        mch = self.mechanics
-        default = (mch.creepages is mech_mod.creepages and mch.hertz_contact is
-                   mech_mod.hertz_contact and mch.creep_forces is mech_mod.creep_forces)
-        if not (default and np.isscalar(self._E) and np.isscalar(self._nu)):
-            return None
-        try:
-            from wheelrail_mj.kernels import mechanics as kmech
-            from wheelrail_mj.kernels import mechanics_kernel as mk
-
-            if self.options.creep_law not in mk.LAW_CODES:
-                return None
-            tr = self.vehicle.track
-            plan = kmech.mechanics_plan(G=self._G, nu=self._nu_c, law=self.options.creep_law,
-                                        E_wheel=float(self._E), nu_wheel=float(self._nu),
-                                        E_rail=float(tr.rail_E), nu_rail=float(tr.rail_nu))
-            self._mech_out = np.zeros((self.n, mk.N_MECH))
-        except ImportError:  # no numba: the separate numpy calls
-            return None
-        self._plan_mu = np.ascontiguousarray(np.atleast_1d(np.asarray(self.vehicle.mu,
-                                                                      dtype=float)))
-        try:  # the creep terms as one compiled call (needs what the plan needs: numba)
-            from wheelrail_mj.layer import creep_fused
-
-            self._creep_fused = creep_fused  # the module: its kernel looked up per call
-            self._plan_consts = (plan.krr, plan.par, plan.htab, plan.ktab, plan.grid)
-        except ImportError:  # pragma: no cover - the plan's separate calls
-            self._creep_fused = None
-        return plan
 
     def _point_rows_fast(self, d: mujoco.MjData, body, point, dirs, rot, out) -> np.ndarray:
         return _rows.point_rows_into(self._main_rows_model, d, body, point, dirs, rot, out)

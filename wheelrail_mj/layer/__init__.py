@@ -12,5 +12,6 @@
   :mod:`.contact_mode` (the contact normal mode's injection into MuJoCo), :mod:`.solve` (the
   unilateral solve's linear system, readable version), :mod:`.active_set` (the unilateral
   solve: the active set and the system's numpy, sparse and dense versions),
-  :mod:`.contact_search` (the track frames and the contact search).
+  :mod:`.contact_search` (the track frames and the contact search), :mod:`.integrate`
+  (MuJoCo's part after the layer: ``mj_step2`` or the Euler shortcut).
 """

@@ -54,6 +54,43 @@ class CreepModel:
     mech_out: np.ndarray | None = None
 
 
+def creep_model(n: int, vehicle: Any, options: Any, mechanics: Any, E: Any, nu: Any, G: Any,
+                nu_c: Any, fused: Any) -> CreepModel:
+    """The :class:`CreepModel` of a layer, with the fused mechanics kernel of the compiled
+    path (``kernels.mechanics.mechanics_plan``) where it applies: the package's mechanics,
+    uniform wheel materials, a law with a kernel, numba (else ``plan`` None: the separate
+    numpy calls). ``fused``: the module :mod:`wheelrail_mj.layer.creep_fused` (it imports
+    this one), or None where it cannot be imported (the plan's separate calls)."""
+    from wheelrail_mj import mechanics as mech_mod
+
+    cm = CreepModel(n=n, vehicle=vehicle, options=options, mechanics=mechanics, E=E, nu=nu, G=G,
+                    nu_c=nu_c)
+    default = (mechanics.creepages is mech_mod.creepages and mechanics.hertz_contact is
+               mech_mod.hertz_contact and mechanics.creep_forces is mech_mod.creep_forces)
+    if not (default and np.isscalar(E) and np.isscalar(nu)):
+        return cm
+    try:
+        from wheelrail_mj.kernels import mechanics as kmech
+        from wheelrail_mj.kernels import mechanics_kernel as mk
+
+        if options.creep_law not in mk.LAW_CODES:
+            return cm
+        tr = vehicle.track
+        plan = kmech.mechanics_plan(G=G, nu=nu_c, law=options.creep_law, E_wheel=float(E),
+                                    nu_wheel=float(nu), E_rail=float(tr.rail_E),
+                                    nu_rail=float(tr.rail_nu))
+        cm.mech_out = np.zeros((n, mk.N_MECH))
+    except ImportError:  # no numba: the separate numpy calls
+        return cm
+    cm.plan = plan
+    cm.plan_mu = np.ascontiguousarray(np.atleast_1d(np.asarray(vehicle.mu, dtype=float)))
+    if fused is not None:  # the creep terms as one compiled call
+        cm.fused = fused  # the module: its kernel looked up per call
+        cm.plan_consts = (plan.krr, plan.par, plan.htab, plan.ktab, plan.grid)
+    return cm
+
+
+
 @dataclass(frozen=True)
 class Ellipse:
     """Hertz semi-axes a, b (n,) [m] of the compiled path (what the step records)."""

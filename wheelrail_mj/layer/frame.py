@@ -166,3 +166,51 @@ class PackedGeometry:
     cp0: Any = None
     cp1: Any = None
     f2: Any = None
+
+
+def packed_geometry(geometry: Any, surfaces: Any, vehicle: Any, n: int, w_fixed: np.ndarray,
+                    site_ids: np.ndarray, flange_force: Any) -> PackedGeometry | bool:
+    """The packed path's buffers and constants for a layer of n wheels, or False where the
+    path does not apply (a geometry object without the packed entry points, or the numpy
+    backend). ``w_fixed`` (n,): the fixed flange positions w (NaN: none, §1.4.3);
+    ``flange_force``: the layer's flange law (the package's is inlined in the flange kernel)."""
+    geo = geometry
+    if not (hasattr(geo, "solve_contact_packed") and hasattr(geo, "kernel_data")
+            and getattr(geo, "resolve_backend", lambda _b: "")(None) == "numba"):
+        return False
+    from wheelrail_mj.kernels import geometry_kernel as gk
+    from wheelrail_mj.layer.tread import FLANGE_ZONE_FRACTION
+    from wheelrail_mj.mechanics import flange as flange_mod
+
+    v = vehicle
+    side = np.ascontiguousarray(np.asarray(v.side_sign, dtype=float))
+    wf = w_fixed
+    alignment = getattr(v.track, "alignment", None)
+    return PackedGeometry(
+        gk=gk, kd=geo.kernel_data(surfaces),
+        # the search alternates between two output sets: the previous one is the warm start
+        bufs=[geo.new_packed(n), geo.new_packed(n)],
+        tread=geo.new_packed(n), fl=geo.new_packed(n),
+        side=side, has_wf=np.isfinite(wf), any_wf=bool(np.isfinite(wf).any()),
+        bound=np.ascontiguousarray(FLANGE_ZONE_FRACTION * wf * side),
+        w_sel=np.zeros(n), bad=np.zeros(n, dtype=np.bool_),
+        climbed=np.zeros(n, dtype=np.bool_), lifted=np.zeros(n, dtype=np.bool_),
+        w_fl=np.ascontiguousarray(np.where(np.isfinite(wf), wf, 0.0)),
+        frames=alignment if hasattr(alignment, "frames_into") else None,
+        # no cant ramp anywhere: the frame-rate rows are zero, the roll is not evaluated
+        const_roll=bool(getattr(alignment, "constant_roll", False)),
+        eye=np.broadcast_to(np.eye(3), (n, 3, 3)),
+        kap=np.zeros(n), roll=np.zeros(n), th=np.zeros(n), x_site=np.zeros((n, 3)),
+        s2=np.zeros(2 * n), roll2=np.zeros(2 * n),
+        # the flange law of mechanics.flange inlined (flange_kernel) unless replaced
+        fl_fused=bool(flange_force is flange_mod.flange_force
+                      and np.isfinite(v.track.rail_lateral_stiffness)
+                      and v.track.rail_lateral_stiffness >= 0
+                      and np.isfinite(v.track.rail_lateral_damping)
+                      and v.track.rail_lateral_damping >= 0
+                      and np.all(np.asarray(v.mu, dtype=float) >= 0)),
+        v_reg=float(flange_mod.V_SLIP_REG),
+        mu=np.ascontiguousarray(np.broadcast_to(np.asarray(v.mu, dtype=float), (n,))),
+        site_ids=np.asarray(site_ids).astype(np.int64),
+        rootid=np.asarray(v.model.body_rootid, dtype=np.int64),
+    )

@@ -7,7 +7,10 @@ version and a compiled one of the same signature (chosen once by the layer):
 * :func:`pairs_numpy` / :func:`pairs_compiled`: ``second_contact.pair_contacts`` (the two
   least-gap minima paired, keeping identities);
 * :func:`pair_tail_numpy` / :func:`pair_tail_compiled`: ``second_contact.keep_distinct_angles``
-  (where the angles are given) and ``role_switched``, with the flags the layer branches on.
+  (where the angles are given) and ``role_switched``, with the flags the layer branches on;
+* :func:`pair_contacts`: the three in sequence with the contact evaluations at the paired w
+  (``contact_at``, packed where the packed geometry applies), and :func:`switch_roles`, the
+  contact state a role switch carries over.
 
 The compiled kernels are the same comparisons (selections, no arithmetic but |Δw| and
 |Δangle|): their outputs equal the numpy functions' exactly (tests/test_perf_glue2.py,
@@ -21,8 +24,10 @@ from typing import Any
 
 import numpy as np
 
+from wheelrail_mj import geometry as _geometry_mod
 from wheelrail_mj import second_contact as _sc
 from wheelrail_mj.jit import jit as _jit
+from wheelrail_mj.kernels.layout import O_ANGLE, O_NCAND, O_VALID
 
 # Nodes of the per-wheel table of the profile's slope angle atan ρ'(w) of the quick test
 SLOPE_TABLE_NODES = 4096
@@ -39,6 +44,14 @@ class PairModel:
     surfaces: Any
     scratch: np.ndarray
     slope_table: tuple | None = None
+    # the bound versions of the three selections (the layer's _bind_stages) and what the
+    # contact evaluations at a paired w read: the geometry module, the packed buffers (None:
+    # the numpy path)
+    possible: Any = None
+    pairs: Any = None
+    tail: Any = None
+    geometry: Any = None
+    geo: Any = None
 
 
 def slope_table(pm: PairModel) -> tuple:
@@ -155,6 +168,87 @@ def pair_tail_compiled(pm: PairModel, pairs: _sc.ContactPairs, prev: _sc.Contact
         nan if prev is None else prev.main_w, nan if prev is None else prev.second_w,
         _sc.SECOND_CONTACT_MIN_ANGLE, out.main_w, out.second_w, out.swapped, switched)
     return out, switched, flags
+
+
+def contact_at_packed(pm: PairModel, x_loc: np.ndarray, RG_loc: np.ndarray, w: np.ndarray,
+                      out: tuple) -> np.ndarray:
+    """geometry.contact_at (numba) into the preallocated ``out``; returns its packed rows."""
+    g = pm.geo
+    kd = g.kd
+    g.gk.contact_at_kernel(kd.pairs, kd.WC, kd.RC, x_loc, RG_loc, w, *out)
+    return out[0]
+
+
+def _pair_unpacked(pm: PairModel, buf: tuple) -> Any:
+    """geometry.unpack_contact of the second contacts' packed buffer (``buf``: its rows and
+    candidate arrays, the same arrays every step): views made once, the two derived copies
+    (n_candidates, valid) refreshed."""
+    g = pm.geo
+    f2 = g.f2
+    if f2 is None or f2.candidate_w is not buf[1]:
+        f2 = g.f2 = pm.geometry.unpack_contact(*buf)
+        return f2
+    object.__setattr__(f2, "n_candidates", buf[0][:, O_NCAND].astype(np.intp))
+    object.__setattr__(f2, "valid", buf[0][:, O_VALID] != 0.0)
+    return f2
+
+
+def pair_contacts(pm: PairModel, cp: Any, x_loc: np.ndarray, RG_loc: np.ndarray,
+                  eligible: np.ndarray, prev: _sc.ContactPairs | None,
+                  packed: np.ndarray | None = None) -> tuple:
+    """Two-point contact (:mod:`wheelrail_mj.second_contact`): pair the search's two least-gap
+    minima of the ``eligible`` wheels, keeping the identities of ``prev`` (last step's pairs);
+    where the main contact is not the search's least gap it is re-evaluated at its w
+    (``contact_at``). ``packed``: the packed geometry's rows behind ``cp`` (its fields are
+    views of them): the main contact is then rewritten in place and ``cp`` itself returned.
+
+    Returns (cp, pairs (None: no second contact), the pairs to keep for the next step, the
+    second contacts' ContactPoints (None where none was evaluated), switched (n,) bool or
+    None where no role switched)."""
+    if not eligible.any() or (prev is None and not pm.possible(pm, cp, eligible)):
+        return cp, None, None, None, None
+    pairs = pm.pairs(pm, cp, eligible, prev)
+    angle_m = angle_2 = w_least = None  # the tail's angle test only where pairs exist
+    rows_m = f2 = None
+    if pairs.has_second.any():
+        has = pairs.has_second
+        w2 = np.where(has, pairs.second_w, pairs.main_w)
+        if packed is not None:
+            g = pm.geo
+            if g.pair_bufs is None:
+                g.pair_bufs = (pm.geometry.new_packed(pm.n), pm.geometry.new_packed(pm.n))
+            bm, b2 = g.pair_bufs
+            rows_m = contact_at_packed(pm, x_loc, RG_loc, pairs.main_w, bm)
+            contact_at_packed(pm, x_loc, RG_loc, w2, b2)
+            f2 = _pair_unpacked(pm, b2)
+            angle_m = rows_m[:, O_ANGLE]
+        else:
+            fm = pm.geometry.contact_at(pm.surfaces, x_loc, RG_loc, pairs.main_w)
+            f2 = pm.geometry.contact_at(pm.surfaces, x_loc, RG_loc, w2)
+            angle_m = np.asarray(fm.contact_angle)
+        angle_2, w_least = f2.contact_angle, cp.w
+    pairs, switched, flags = pm.tail(pm, pairs, prev, angle_m, angle_2, w_least)
+    sw = switched if flags & 2 else None
+    if not flags & 1:
+        return cp, None, None, f2, sw
+    if flags & 4:
+        if rows_m is not None:
+            packed[pairs.swapped] = rows_m[pairs.swapped]
+        else:
+            cp = _geometry_mod.replace_wheels(cp, fm, pairs.swapped)
+    return cp, pairs, pairs, f2, sw
+
+
+def switch_roles(switched: np.ndarray, normal_prev: np.ndarray, second_prev: np.ndarray,
+                 engaged: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Where a pair's main contact continues last step's second one (``switched``), the two
+    contacts' λ histories (the Hertz load of (1.30)) and the engaged state follow them.
+    Returns (normal_prev, second_prev, engaged)."""
+    sp = second_prev.copy()
+    second_prev = np.where(switched, np.nan_to_num(normal_prev), sp)
+    normal_prev = np.where(switched, sp, normal_prev)
+    engaged = np.where(switched, sp > 0, engaged)
+    return normal_prev, second_prev, engaged
 
 
 @_jit
