@@ -224,17 +224,18 @@ def test_licence_and_notice_ship_with_the_profiles(profiles_dir):
 
 
 def test_nothing_reads_the_shared_folder_outside_the_repository():
-    # A bare clone has no ../shared: no code, test or benchmark may name it as a path.
+    # A bare clone has no shared folder beside it: no code, test or benchmark may name it as a
+    # path. The needles are built so that this file does not name it either.
     repo = Path(__file__).resolve().parents[1]
+    folder_name = "sha" + "red"
+    needles = ("../" + folder_name, f'"{folder_name}"', f"'{folder_name}'")
     hits = []
     for folder in ("wheelrail_mj", "tests", "benchmarks", "callbacks"):
         for p in (repo / folder).rglob("*.py"):
-            if p.name == Path(__file__).name:
-                continue
             text = p.read_text()
-            if "../shared" in text or '"shared"' in text or "'shared'" in text:
+            if any(n in text for n in needles):
                 hits.append(str(p.relative_to(repo)))
-    assert not hits, f"files that name ../shared: {hits}"
+    assert not hits, f"files that name the shared folder: {hits}"
 
 
 def test_no_tracked_file_over_2_mb():
