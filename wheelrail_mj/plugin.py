@@ -67,8 +67,10 @@ from wheelrail_mj.solver import (
     WheelRailSolver,
 )
 
-_DIVERGENCE_WARNINGS = (mujoco.mjtWarning.mjWARN_BADQPOS, mujoco.mjtWarning.mjWARN_BADQVEL,
-                        mujoco.mjtWarning.mjWARN_BADQACC)
+# MuJoCo's warnings on which it resets a non-finite or huge state to qpos0: a divergence of the
+# step (the layer's callback path and Simulation.run both watch these counters)
+RESET_WARNINGS = (mujoco.mjtWarning.mjWARN_BADQPOS, mujoco.mjtWarning.mjWARN_BADQVEL,
+                  mujoco.mjtWarning.mjWARN_BADQACC)
 
 
 class PluginError(RuntimeError):
@@ -285,7 +287,7 @@ class Layer:
 
     def _warning_count(self) -> int:
         w = self.data.warning
-        return sum(int(w[k].number) for k in _DIVERGENCE_WARNINGS)
+        return sum(int(w[k].number) for k in RESET_WARNINGS)
 
     def _diverged(self, d: mujoco.MjData) -> bool:
         """MuJoCo reset a non-finite state since the last callback step (its warnings)."""

@@ -30,7 +30,7 @@ from typing import Any
 import mujoco
 import numpy as np
 
-from wheelrail_mj.plugin import Layer
+from wheelrail_mj.plugin import RESET_WARNINGS, Layer
 from wheelrail_mj.results import FLUSH_SECONDS, OutputFolder, Recorder, Results
 from wheelrail_mj.solver import (
     DerailmentStop,
@@ -50,8 +50,6 @@ PRESCRIBED_ARMATURE = 1e6  # [kg] a dof this heavy is kinematic (drives, docs/mj
 # 3 s; 5.6 steps (60 m/s, dt 0.02 s) lift a wheel at 0.54 s)
 TAN_GAMMA_E_MAX = 0.3
 STEPS_PER_WAVELENGTH = 8.0
-_RESET_WARNINGS = (mujoco.mjtWarning.mjWARN_BADQPOS, mujoco.mjtWarning.mjWARN_BADQVEL,
-                   mujoco.mjtWarning.mjWARN_BADQACC)
 _INTEGRATORS = {
     "euler": mujoco.mjtIntegrator.mjINT_EULER,
     "implicitfast": mujoco.mjtIntegrator.mjINT_IMPLICITFAST,
@@ -435,7 +433,7 @@ class Simulation:
             for sig in (signal.SIGINT, signal.SIGTERM):
                 if signal.getsignal(sig) is not signal.SIG_IGN:  # nohup and the like: kept
                     previous[sig] = signal.signal(sig, _on_signal)
-        warn = [d.warning[int(w)] for w in _RESET_WARNINGS]
+        warn = [d.warning[int(w)] for w in RESET_WARNINGS]
         warned = sum(w.number for w in warn)
         start = time.perf_counter()
         wall0 = self.wall_time
